@@ -19,6 +19,7 @@
 //! gathered per particle in an order fixed by particle ids, so results are
 //! bit-identical for any number of threads and any spatial ordering.
 
+pub mod bench;
 pub mod diagnostics;
 pub mod domain;
 pub mod error;
