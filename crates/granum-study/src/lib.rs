@@ -1,1 +1,11 @@
-//! granum-study
+//! granum-study: the split-bottom shear cell, its analysis and the campaigns.
+
+pub mod analysis;
+pub mod campaign;
+pub mod cell;
+pub mod fit;
+pub mod rng;
+pub mod run;
+// pub mod samples;
+pub mod checkpoint;
+pub mod scheduler;

@@ -1,0 +1,589 @@
+//! The Cartesian split-bottom shear cell (physics.md §3) as a stage machine.
+//!
+//! 1. **Walls** (CSCWalls): pour `n_wall_stage` particles by random sequential
+//!    insertion into a box of flat walls one wall thickness larger than the
+//!    flow region on each side (x = ±(W/2 + t), z = −t; periodic in y), settle
+//!    until E_kin < ratio·E_el (checked every `check_every` steps), then fix
+//!    every particle whose centre has (|x| > W/2 or z < 0) and z < H; delete
+//!    the rest and all contacts.
+//! 2. **Fill** (CSCInit): insert `n_flow` particles without overlap above the
+//!    fixed layer and settle the same way.
+//! 3. **Shear** (CSCRun): fixed particles with x > 0 move with +v, the others
+//!    with −v; time is reset to 0 and the run lasts `shear_time`.
+//!
+//! Radii are uniform in [r_min, s·r_min] with the mean-volume condition
+//! E[r³] = (d/2)³, i.e. r_min = (d/2)·[4 / ((s² + 1)(s + 1))]^(1/3); the first
+//! particle gets r_max and a new radius is drawn after each success only.
+
+use crate::rng::Xoshiro256pp;
+use glam::DVec3;
+use granum_dem::{
+    ContactParams, DemError, Domain, FlatWall, Kind, Particles, SimConfig, SimState, Simulation,
+    SpeciesTable,
+};
+use std::collections::HashMap;
+
+/// Every number that defines one cell run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellSpec {
+    /// Flow region width W: x ∈ [−W/2, W/2].
+    pub width: f64,
+    /// Periodic length L: y ∈ [0, L).
+    pub length: f64,
+    /// Nominal height H used for insertion and for the wall strips.
+    pub height: f64,
+    /// Wall thickness t (1 d).
+    pub wall_thickness: f64,
+    /// Particles poured in the wall-making stage.
+    pub n_wall_stage: usize,
+    /// Flow particles.
+    pub n_flow: usize,
+    /// Mean-volume diameter d.
+    pub diameter: f64,
+    /// r_max / r_min.
+    pub radius_ratio: f64,
+    /// Material density (6/π gives mass 8 r³).
+    pub density: f64,
+    pub contact: ContactParams,
+    pub dt: f64,
+    pub allow_unstable_dt: bool,
+    /// |g| along −z.
+    pub gravity: f64,
+    /// Wall speed: x > 0 moves +v, x ≤ 0 moves −v.
+    pub wall_velocity: f64,
+    /// Settle until E_kin < settle_ratio · E_el.
+    pub settle_ratio: f64,
+    /// Check the settling criterion every this many steps (101).
+    pub check_every: u64,
+    /// Do not test the settling criterion before this time (lets the pour
+    /// start moving; particles inserted at rest satisfy E_kin < E_el trivially).
+    pub min_settle_time: f64,
+    /// Give up settling (and move on, recording it) after this time.
+    pub max_settle_time: f64,
+    /// Length of the shear stage.
+    pub shear_time: f64,
+    pub skin: f64,
+    pub threads: usize,
+    pub seed: u64,
+}
+
+impl CellSpec {
+    /// The paper's cell (physics.md §3) with the given friction coefficients.
+    pub fn paper(mu_s: f64, mu_r: f64, mu_t: f64) -> Self {
+        let (w, l, h) = (30.0, 20.0, 30.0);
+        Self {
+            width: w,
+            length: l,
+            height: h,
+            wall_thickness: 1.0,
+            n_wall_stage: (w * l * 1.8 * h) as usize,
+            n_flow: (w * l * h) as usize,
+            diameter: 1.0,
+            radius_ratio: 2f64.powf(1.0 / 3.0),
+            density: 6.0 / std::f64::consts::PI,
+            contact: ContactParams::study(2000.0, 2.5, mu_s, mu_r, mu_t),
+            dt: 0.1 * granum_dem::diagnostics::collision_time(2000.0, 2.5, 0.5),
+            allow_unstable_dt: false,
+            gravity: 1.0,
+            wall_velocity: 0.0125,
+            settle_ratio: 1.0,
+            check_every: 101,
+            min_settle_time: 20.0,
+            max_settle_time: 2000.0,
+            shear_time: 4000.0,
+            skin: 0.2,
+            threads: 1,
+            seed: 1,
+        }
+    }
+
+    /// (r_min, r_max) from the mean-volume condition.
+    pub fn radius_range(&self) -> (f64, f64) {
+        let s = self.radius_ratio;
+        let r_min = 0.5 * self.diameter * (4.0 / ((s * s + 1.0) * (s + 1.0))).cbrt();
+        (r_min, s * r_min)
+    }
+
+    fn domain(&self) -> Domain {
+        let t = self.wall_thickness;
+        let hx = 0.5 * self.width + t;
+        Domain::new(
+            DVec3::new(-hx, 0.0, -t),
+            DVec3::new(hx, self.length, 10.0 * self.height),
+            [false, true, false],
+        )
+    }
+
+    fn flat_walls(&self) -> Vec<FlatWall> {
+        let t = self.wall_thickness;
+        let hx = 0.5 * self.width + t;
+        vec![
+            FlatWall::new(DVec3::new(hx, 0.0, 0.0), DVec3::X, 0),
+            FlatWall::new(DVec3::new(-hx, 0.0, 0.0), -DVec3::X, 0),
+            FlatWall::new(DVec3::new(0.0, 0.0, -t), -DVec3::Z, 0),
+        ]
+    }
+
+    fn sim_config(&self) -> SimConfig {
+        let mut c = SimConfig::new(self.dt, self.domain());
+        c.gravity = DVec3::new(0.0, 0.0, -self.gravity);
+        c.skin = self.skin;
+        c.threads = self.threads;
+        c.allow_unstable_dt = self.allow_unstable_dt;
+        // A flow particle caught in a hole of the rough bottom layer can be
+        // squeezed by the prescribed wall motion against the flat wall behind
+        // it (as in the reference code, which does not stop); that is not a
+        // blow-up. Free-free overlaps keep the strict default.
+        c.max_overlap_fraction_fixed = 1.0;
+        c
+    }
+
+    /// The species table of the run (one material for particles, fixed particles and walls).
+    pub fn species(&self) -> SpeciesTable {
+        SpeciesTable::uniform(1, self.contact)
+    }
+}
+
+/// Where a cell run stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stage {
+    Walls,
+    Fill,
+    Shear,
+    Done,
+}
+
+impl Stage {
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Walls => "walls",
+            Stage::Fill => "fill",
+            Stage::Shear => "shear",
+            Stage::Done => "done",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Self> {
+        Some(match s {
+            "walls" => Stage::Walls,
+            "fill" => Stage::Fill,
+            "shear" => Stage::Shear,
+            "done" => Stage::Done,
+            _ => return None,
+        })
+    }
+    /// Stage index 0..3.
+    pub fn index(self) -> u8 {
+        self as u8
+    }
+}
+
+/// What `advance` did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Progress {
+    /// Steps were taken, the stage goes on.
+    Running,
+    /// A stage just finished; the new stage is given. `settled` is false when
+    /// the settling criterion was not met within `max_settle_time`.
+    StageDone { finished: Stage, settled: bool },
+}
+
+/// A cell run: the stage, its simulation and the random stream.
+pub struct CellRun {
+    pub spec: CellSpec,
+    pub stage: Stage,
+    pub sim: Simulation,
+    pub rng: Xoshiro256pp,
+    /// Flow particles removed at the end of the fill because they had settled
+    /// inside the rough wall layer.
+    pub removed_from_walls: usize,
+    /// Steps taken by the last `advance` call.
+    pub last_steps: u64,
+    /// (time, steps) at which the last finished stage ended.
+    pub last_stage_end: (f64, u64),
+}
+
+/// Everything a checkpoint needs besides the spec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellState {
+    pub stage: Stage,
+    pub removed_from_walls: usize,
+    pub rng: [u64; 4],
+    pub sim: SimState,
+}
+
+impl CellRun {
+    /// Starts the wall stage: inserts the particles of the wall-making pour.
+    pub fn start(spec: CellSpec) -> Result<Self, DemError> {
+        let mut rng = Xoshiro256pp::seed_from_u64(spec.seed);
+        let mut p = Particles::new();
+        let (r_min, r_max) = spec.radius_range();
+        let hw = 0.5 * spec.width;
+        let region = InsertRegion {
+            x: (-hw, hw),
+            length: spec.length,
+            height: spec.height,
+            a_step: 1e-5,
+            wall_stage: true,
+        };
+        insert(
+            &mut p,
+            &mut rng,
+            &spec,
+            spec.n_wall_stage,
+            &region,
+            r_min,
+            r_max,
+        );
+        let sim = Simulation::new(spec.sim_config(), p, spec.species(), spec.flat_walls())?;
+        Ok(Self {
+            spec,
+            stage: Stage::Walls,
+            sim,
+            rng,
+            removed_from_walls: 0,
+            last_steps: 0,
+            last_stage_end: (0.0, 0),
+        })
+    }
+
+    /// Restores a run from its state.
+    pub fn restore(spec: CellSpec, state: CellState) -> Result<Self, DemError> {
+        let sim = Simulation::from_state(
+            spec.sim_config(),
+            state.sim,
+            spec.species(),
+            spec.flat_walls(),
+        )?;
+        Ok(Self {
+            spec,
+            stage: state.stage,
+            sim,
+            rng: Xoshiro256pp { s: state.rng },
+            removed_from_walls: state.removed_from_walls,
+            last_steps: 0,
+            last_stage_end: (0.0, 0),
+        })
+    }
+
+    /// The checkpointable state.
+    pub fn state(&self) -> CellState {
+        CellState {
+            stage: self.stage,
+            removed_from_walls: self.removed_from_walls,
+            rng: self.rng.s,
+            sim: self.sim.state(),
+        }
+    }
+
+    /// Time within the current stage (the shear stage starts at t = 0).
+    pub fn stage_time(&self) -> f64 {
+        self.sim.time()
+    }
+
+    /// Takes up to `max_steps` steps; stops early at the end of a stage.
+    pub fn advance(&mut self, max_steps: u64) -> Result<Progress, DemError> {
+        self.last_steps = 0;
+        for _ in 0..max_steps {
+            match self.stage {
+                Stage::Done => return Ok(Progress::Running),
+                Stage::Shear => {
+                    if self.sim.time() >= self.spec.shear_time - 0.5 * self.spec.dt {
+                        self.last_stage_end = (self.sim.time(), self.sim.step_count());
+                        self.stage = Stage::Done;
+                        return Ok(Progress::StageDone {
+                            finished: Stage::Shear,
+                            settled: true,
+                        });
+                    }
+                    self.sim.step()?;
+                    self.last_steps += 1;
+                }
+                Stage::Walls | Stage::Fill => {
+                    self.sim.step()?;
+                    self.last_steps += 1;
+                    if self.sim.step_count() % self.spec.check_every == 0
+                        && self.sim.time() >= self.spec.min_settle_time
+                    {
+                        let d = self.sim.diagnostics();
+                        let settled = d.e_kin_trans < self.spec.settle_ratio * d.e_el();
+                        let timeout = self.sim.time() >= self.spec.max_settle_time;
+                        if settled || timeout {
+                            let finished = self.stage;
+                            self.finish_stage()?;
+                            return Ok(Progress::StageDone { finished, settled });
+                        }
+                    }
+                }
+            }
+        }
+        Ok(Progress::Running)
+    }
+
+    fn finish_stage(&mut self) -> Result<(), DemError> {
+        self.last_stage_end = (self.sim.time(), self.sim.step_count());
+        let spec = &self.spec;
+        let hw = 0.5 * spec.width;
+        match self.stage {
+            Stage::Walls => {
+                let mut p = self.sim.particles().clone();
+                let h = spec.height;
+                let keep: Vec<bool> = p
+                    .pos
+                    .iter()
+                    .map(|x| (x.x > hw || x.x < -hw || x.z < 0.0) && x.z < h)
+                    .collect();
+                p.retain(|k| keep[k]);
+                for k in 0..p.len() {
+                    p.set_kind(k, Kind::Fixed);
+                    p.force[k] = DVec3::ZERO;
+                    p.torque[k] = DVec3::ZERO;
+                }
+                // ids restart in creation order so that fixed particles stay P
+                let order = sorted_by_id(&p);
+                p.permute(&order);
+                for (k, id) in p.id.iter_mut().enumerate() {
+                    *id = k as u32;
+                }
+                let (r_min, r_max) = spec.radius_range();
+                let region = InsertRegion {
+                    x: (-hw, hw),
+                    length: spec.length,
+                    height: spec.height,
+                    a_step: 0.01 / spec.n_flow.max(1) as f64,
+                    wall_stage: false,
+                };
+                let mut rng = self.rng;
+                insert(&mut p, &mut rng, spec, spec.n_flow, &region, r_min, r_max);
+                self.rng = rng;
+                self.sim =
+                    Simulation::new(spec.sim_config(), p, spec.species(), spec.flat_walls())?;
+                self.stage = Stage::Fill;
+            }
+            Stage::Fill => {
+                let mut state = self.sim.state();
+                // A flow particle that settled into a hole of the rough wall
+                // layer (centre below z = 0 or beyond |x| = W/2) would be
+                // crushed by the prescribed wall motion: remove it, and drop
+                // the springs that involve it.
+                let p = &state.particles;
+                let trapped: Vec<u32> = (0..p.len())
+                    .filter(|&k| {
+                        p.kind[k] == Kind::Free && (p.pos[k].z < 0.0 || p.pos[k].x.abs() > hw)
+                    })
+                    .map(|k| p.id[k])
+                    .collect();
+                if !trapped.is_empty() {
+                    let gone = |id: u32| trapped.binary_search(&id).is_ok();
+                    let ids = state.particles.id.clone();
+                    state.particles.retain(|k| !gone(ids[k]));
+                    state.pair_history.retain(|&(a, b, _)| !gone(a) && !gone(b));
+                    state.wall_history.retain(|&(a, _, _)| !gone(a));
+                }
+                self.removed_from_walls += trapped.len();
+                state.time = 0.0;
+                state.step = 0;
+                let v = spec.wall_velocity;
+                let p = &mut state.particles;
+                for k in 0..p.len() {
+                    if p.kind[k] == Kind::Fixed {
+                        let s = if p.pos[k].x > 0.0 { v } else { -v };
+                        p.vel[k] = DVec3::new(0.0, s, 0.0);
+                    }
+                }
+                self.sim = Simulation::from_state(
+                    spec.sim_config(),
+                    state,
+                    spec.species(),
+                    spec.flat_walls(),
+                )?;
+                self.stage = Stage::Shear;
+            }
+            Stage::Shear | Stage::Done => self.stage = Stage::Done,
+        }
+        Ok(())
+    }
+
+    /// Global quantities of the cell for the time series.
+    pub fn observables(&self) -> CellObservables {
+        let d = self.sim.diagnostics();
+        let p = self.sim.particles();
+        let mut f_right = 0.0;
+        let mut f_left = 0.0;
+        let mut n_free = 0usize;
+        let mut n_fixed = 0usize;
+        let mut tops: Vec<f64> = Vec::new();
+        for k in 0..p.len() {
+            match p.kind[k] {
+                Kind::Fixed => {
+                    n_fixed += 1;
+                    if p.pos[k].x > 0.0 {
+                        f_right += p.force[k].y;
+                    } else {
+                        f_left += p.force[k].y;
+                    }
+                }
+                Kind::Free => {
+                    n_free += 1;
+                    tops.push(p.pos[k].z + p.radius[k]);
+                }
+            }
+        }
+        CellObservables {
+            stage: self.stage,
+            time: self.sim.time(),
+            diagnostics: d,
+            wall_force_y_right: f_right,
+            wall_force_y_left: f_left,
+            bed_height: bed_height(&mut tops),
+            n_free,
+            n_fixed,
+        }
+    }
+}
+
+/// Per-sample global quantities.
+#[derive(Debug, Clone, Copy)]
+pub struct CellObservables {
+    pub stage: Stage,
+    pub time: f64,
+    pub diagnostics: granum_dem::Diagnostics,
+    /// y force exerted on the wall particles with x > 0 (by the flow).
+    pub wall_force_y_right: f64,
+    /// y force on the wall particles with x ≤ 0.
+    pub wall_force_y_left: f64,
+    pub bed_height: f64,
+    pub n_free: usize,
+    pub n_fixed: usize,
+}
+
+/// Bed height: the 95th percentile of the particle tops (robust against a
+/// few particles bouncing on the surface); 0 when there are no particles.
+pub fn bed_height(tops: &mut [f64]) -> f64 {
+    if tops.is_empty() {
+        return 0.0;
+    }
+    tops.sort_by(|a, b| a.total_cmp(b));
+    let k = ((tops.len() as f64 - 1.0) * 0.95).round() as usize;
+    tops[k]
+}
+
+fn sorted_by_id(p: &Particles) -> Vec<usize> {
+    let mut o: Vec<usize> = (0..p.len()).collect();
+    o.sort_by_key(|&k| p.id[k]);
+    o
+}
+
+struct InsertRegion {
+    x: (f64, f64),
+    length: f64,
+    height: f64,
+    a_step: f64,
+    wall_stage: bool,
+}
+
+/// Random sequential insertion without overlap (physics.md §3.3, §3.4).
+fn insert(
+    p: &mut Particles,
+    rng: &mut Xoshiro256pp,
+    spec: &CellSpec,
+    n: usize,
+    region: &InsertRegion,
+    r_min: f64,
+    r_max: f64,
+) {
+    let mut grid = InsertGrid::new(2.0 * r_max, region.length);
+    for k in 0..p.len() {
+        grid.add(p.pos[k], k as u32);
+    }
+    let walls = spec.flat_walls();
+    let mut a = 0.0f64;
+    let mut r = r_max;
+    let mut inserted = 0;
+    while inserted < n {
+        let x = rng.range(region.x.0 + r, region.x.1 - r);
+        let y = rng.range(r, region.length - r);
+        let z_hi = if region.wall_stage {
+            (region.height * a - r).max(r)
+        } else {
+            region.height * a - r
+        };
+        let z = rng.range(r, z_hi);
+        let pos = DVec3::new(x, y, z);
+        let free_of_walls = walls.iter().all(|w| w.distance(pos) >= r);
+        if free_of_walls && !grid.overlaps(pos, r, p) {
+            let k = p.add_sphere(pos, r, spec.density, 0, Kind::Free);
+            grid.add(pos, k as u32);
+            inserted += 1;
+            r = rng.range(r_min, r_max);
+        } else {
+            a += region.a_step;
+        }
+    }
+}
+
+/// A hash grid for the insertion overlap test, periodic in y.
+struct InsertGrid {
+    cell: f64,
+    ny: i64,
+    cell_y: f64,
+    length: f64,
+    map: HashMap<(i64, i64, i64), Vec<u32>>,
+}
+
+impl InsertGrid {
+    fn new(cell: f64, length: f64) -> Self {
+        let ny = ((length / cell).floor() as i64).max(1);
+        Self {
+            cell,
+            ny,
+            cell_y: length / ny as f64,
+            length,
+            map: HashMap::new(),
+        }
+    }
+    fn key(&self, x: DVec3) -> (i64, i64, i64) {
+        (
+            (x.x / self.cell).floor() as i64,
+            ((x.y / self.cell_y).floor() as i64).rem_euclid(self.ny),
+            (x.z / self.cell).floor() as i64,
+        )
+    }
+    fn add(&mut self, x: DVec3, k: u32) {
+        let key = self.key(x);
+        self.map.entry(key).or_default().push(k);
+    }
+    fn overlaps(&self, x: DVec3, r: f64, p: &Particles) -> bool {
+        let (cx, cy, cz) = self.key(x);
+        let mut ys = [0i64; 3];
+        let mut m = 0;
+        for off in -1..=1 {
+            let v = (cy + off).rem_euclid(self.ny);
+            if !ys[..m].contains(&v) {
+                ys[m] = v;
+                m += 1;
+            }
+        }
+        for dx in -1..=1 {
+            for &y in &ys[..m] {
+                for dz in -1..=1 {
+                    if let Some(list) = self.map.get(&(cx + dx, y, cz + dz)) {
+                        for &j in list {
+                            let j = j as usize;
+                            let mut d = x - p.pos[j];
+                            if d.y > 0.5 * self.length {
+                                d.y -= self.length;
+                            } else if d.y < -0.5 * self.length {
+                                d.y += self.length;
+                            }
+                            let s = r + p.radius[j];
+                            if d.length_squared() < s * s {
+                                return true;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+}

@@ -1,0 +1,543 @@
+//! One shear-cell run in a directory that explains itself.
+//!
+//! ```text
+//! DIR/scenario.toml      the resolved scenario (every default written out)
+//! DIR/timeseries.csv     one row per `output.timeseries_every`
+//! DIR/checkpoint.bin     the latest checkpoint (atomic; the previous one is kept
+//!                        as checkpoint.prev.bin)
+//! DIR/stage_walls.bin, DIR/stage_fill.bin   the state at the end of each stage
+//! DIR/run.json           summary: versions, seed, wall time, speed, state digest
+//! ```
+//!
+//! Every cadence is a whole number of steps of the stage, so a run resumed
+//! from any checkpoint takes exactly the same steps and ends bit-identical to
+//! one never interrupted; rows and samples written after the checkpoint are
+//! cut off on resume.
+
+use crate::cell::{CellRun, CellSpec, Progress, Stage};
+use crate::checkpoint::{decode_cell_state, encode_cell_state, state_digest, StateError};
+use granum_io::container::{self, ContainerError, DecodeError, Decoder, Encoder};
+use granum_io::scenario::Scenario;
+use serde::{Deserialize, Serialize};
+use std::fs::{self, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Container kind and version of checkpoints.
+pub const CHECKPOINT_KIND: &str = "checkpoint";
+pub const CHECKPOINT_VERSION: u32 = 1;
+
+/// Errors of a run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("{0}")]
+    Dem(#[from] granum_dem::DemError),
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Container(#[from] ContainerError),
+    #[error("{path}: {source}")]
+    State { path: PathBuf, source: StateError },
+    #[error("{0}")]
+    Other(String),
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Something that watches the shear stage: called at every sample step, and
+/// saved with the checkpoint so a resumed run continues it exactly.
+pub trait ShearSampler {
+    /// Steps between samples (within the shear stage).
+    fn every_steps(&self) -> u64;
+    /// Takes one sample.
+    fn sample(&mut self, run: &CellRun) -> Result<(), RunError>;
+    /// Appends the sampler's state to a checkpoint payload.
+    fn save(&self, e: &mut Encoder);
+    /// Restores the state written by `save`.
+    fn load(&mut self, d: &mut Decoder) -> Result<(), DecodeError>;
+}
+
+/// A sampler that does nothing.
+pub struct NoSampler;
+
+impl ShearSampler for NoSampler {
+    fn every_steps(&self) -> u64 {
+        u64::MAX
+    }
+    fn sample(&mut self, _: &CellRun) -> Result<(), RunError> {
+        Ok(())
+    }
+    fn save(&self, _: &mut Encoder) {}
+    fn load(&mut self, _: &mut Decoder) -> Result<(), DecodeError> {
+        Ok(())
+    }
+}
+
+/// How a stage ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageRecord {
+    pub stage: String,
+    /// False when the settling criterion was not met within the stage's time limit.
+    pub settled: bool,
+    pub end_time: f64,
+    pub steps: u64,
+    pub particles: usize,
+}
+
+/// Progress shown while running.
+#[derive(Debug, Clone)]
+pub struct ProgressInfo {
+    pub stage: Stage,
+    pub stage_time: f64,
+    /// Planned length of the stage (the settling stages: their time limit).
+    pub stage_target: f64,
+    pub particle_steps_per_s: f64,
+    /// Estimated seconds to the end of the shear stage (None before shear).
+    pub eta_s: Option<f64>,
+    pub particles: usize,
+}
+
+/// Options of a run.
+pub struct RunOptions<'a> {
+    pub threads: usize,
+    /// Test hook: return after this many checkpoints as if killed.
+    pub stop_after_checkpoints: Option<u64>,
+    pub progress: Option<&'a mut dyn FnMut(&ProgressInfo)>,
+}
+
+impl Default for RunOptions<'_> {
+    fn default() -> Self {
+        Self {
+            threads: 1,
+            stop_after_checkpoints: None,
+            progress: None,
+        }
+    }
+}
+
+/// How `run_cell` returned.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunOutcome {
+    Finished(RunSummary),
+    /// Stopped by `stop_after_checkpoints`.
+    Interrupted,
+}
+
+/// The contents of run.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    pub granum_version: String,
+    pub name: String,
+    pub seed: u64,
+    pub dt: f64,
+    pub threads: usize,
+    pub wall_seconds: f64,
+    pub particle_steps: f64,
+    pub particle_steps_per_second: f64,
+    pub n_free: usize,
+    pub n_fixed: usize,
+    pub removed_from_walls: usize,
+    pub bed_height: f64,
+    pub stages: Vec<StageRecord>,
+    pub resumed: u32,
+    /// Hex of the 64-bit digest over every position, velocity, angular
+    /// velocity and spring at the end (bit-identity check).
+    pub state_digest: String,
+}
+
+/// Maps a validated scenario onto the cell's numbers.
+pub fn cell_spec(s: &Scenario, threads: usize) -> CellSpec {
+    let c = &s.contact;
+    let contact = granum_dem::ContactParams {
+        k_n: c.k_n,
+        gamma_n: c.gamma_n,
+        k_s: c.k_s_over_k_n * c.k_n,
+        gamma_s: c.gamma_s,
+        mu_s: c.mu_s,
+        k_r: c.k_r_over_k_n * c.k_n,
+        gamma_r: c.gamma_r,
+        mu_r: c.mu_r,
+        k_t: c.k_t_over_k_n * c.k_n,
+        gamma_t: c.gamma_t,
+        mu_t: c.mu_t,
+    };
+    CellSpec {
+        width: s.geometry.width,
+        length: s.geometry.length,
+        height: s.geometry.height,
+        wall_thickness: s.geometry.wall_thickness,
+        n_wall_stage: s.n_wall_stage() as usize,
+        n_flow: s.n_flow() as usize,
+        diameter: s.particles.diameter,
+        radius_ratio: s.particles.size_ratio,
+        density: s.particles.density,
+        contact,
+        dt: s.time_step(),
+        allow_unstable_dt: s.time.allow_unstable_dt,
+        gravity: 1.0,
+        wall_velocity: s.walls.velocity,
+        settle_ratio: s.stages.fill_ke_ratio,
+        check_every: s.stages.fill_check_every,
+        min_settle_time: 20.0,
+        max_settle_time: s.stages.fill_max_time,
+        shear_time: s.stages.shear_time,
+        skin: 0.2,
+        threads,
+        seed: s.seed,
+    }
+}
+
+fn steps_for(every: f64, dt: f64) -> u64 {
+    if every <= 0.0 || !every.is_finite() {
+        u64::MAX
+    } else {
+        ((every / dt).round() as u64).max(1)
+    }
+}
+
+const TIMESERIES_HEADER: &str = "stage,time,e_kin_trans,e_kin_rot,e_el_normal,e_el_sliding,e_el_rolling,e_el_torsion,contacts,max_overlap,wall_force_y_right,wall_force_y_left,bed_height\n";
+
+struct Bookkeeping {
+    timeseries_len: u64,
+    wall_seconds: f64,
+    particle_steps: f64,
+    stages: Vec<StageRecord>,
+    resumed: u32,
+}
+
+/// Runs (or resumes) every stage not yet done in `dir`.
+pub fn run_cell(
+    dir: &Path,
+    scenario: &Scenario,
+    sampler: &mut dyn ShearSampler,
+    mut opts: RunOptions,
+) -> Result<RunOutcome, RunError> {
+    fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let resolved = scenario.resolved_toml();
+    let scn_path = dir.join("scenario.toml");
+    let ck_path = dir.join("checkpoint.bin");
+    let ts_path = dir.join("timeseries.csv");
+    let spec = cell_spec(scenario, opts.threads);
+    let dt = spec.dt;
+
+    let (mut run, mut book) = if ck_path.exists() {
+        let (run, book) = load_checkpoint(dir, &spec, &resolved, sampler)?;
+        (run, book)
+    } else {
+        container::write_file_atomic(&scn_path, |w| w.write_all(resolved.as_bytes()))?;
+        container::write_file_atomic(&ts_path, |w| w.write_all(TIMESERIES_HEADER.as_bytes()))?;
+        let run = CellRun::start(spec.clone())?;
+        let book = Bookkeeping {
+            timeseries_len: TIMESERIES_HEADER.len() as u64,
+            wall_seconds: 0.0,
+            particle_steps: 0.0,
+            stages: Vec::new(),
+            resumed: 0,
+        };
+        (run, book)
+    };
+    // cut off rows written after the checkpoint
+    {
+        let f = OpenOptions::new()
+            .write(true)
+            .open(&ts_path)
+            .map_err(io_err(&ts_path))?;
+        f.set_len(book.timeseries_len).map_err(io_err(&ts_path))?;
+    }
+    let ts_every = steps_for(scenario.output.timeseries_every, dt);
+    let ck_every = steps_for(scenario.output.checkpoint_every, dt);
+    let sample_every = sampler.every_steps();
+    let mut checkpoints = 0u64;
+    let t_start = Instant::now();
+    let wall_before = book.wall_seconds;
+    let mut last_report = Instant::now();
+    let mut chunk_t0 = Instant::now();
+    let mut chunk_steps = 0u64;
+
+    while run.stage != Stage::Done {
+        let s = run.sim.step_count();
+        let next = |every: u64| {
+            if every == u64::MAX {
+                u64::MAX
+            } else {
+                (s / every + 1) * every
+            }
+        };
+        let mut target = next(ts_every).min(next(ck_every));
+        if run.stage == Stage::Shear {
+            target = target.min(next(sample_every));
+        }
+        let n = (target - s).min(1000);
+        let progress = run.advance(n)?;
+        let taken = run.last_steps;
+        let np = run.sim.particles().len() as f64;
+        book.particle_steps += taken as f64 * np;
+        chunk_steps += taken;
+        let now = run.sim.step_count();
+        match progress {
+            Progress::StageDone { finished, settled } => {
+                book.stages.push(StageRecord {
+                    stage: finished.name().into(),
+                    settled,
+                    end_time: run.last_stage_end.0,
+                    steps: run.last_stage_end.1,
+                    particles: run.sim.particles().len(),
+                });
+                if finished != Stage::Shear {
+                    let p = dir.join(format!("stage_{}.bin", finished.name()));
+                    book.wall_seconds = wall_before + t_start.elapsed().as_secs_f64();
+                    write_checkpoint(&p, &run, &book, &resolved, sampler)?;
+                }
+                append_row(&ts_path, &run, &mut book)?;
+                write_checkpoint_rotating(
+                    dir,
+                    &run,
+                    &mut book,
+                    &resolved,
+                    sampler,
+                    wall_before,
+                    t_start,
+                )?;
+                checkpoints += 1;
+            }
+            Progress::Running => {
+                if now % ts_every == 0 {
+                    append_row(&ts_path, &run, &mut book)?;
+                }
+                if run.stage == Stage::Shear && sample_every != u64::MAX && now % sample_every == 0
+                {
+                    sampler.sample(&run)?;
+                }
+                if now % ck_every == 0 {
+                    write_checkpoint_rotating(
+                        dir,
+                        &run,
+                        &mut book,
+                        &resolved,
+                        sampler,
+                        wall_before,
+                        t_start,
+                    )?;
+                    checkpoints += 1;
+                }
+            }
+        }
+        if opts
+            .stop_after_checkpoints
+            .is_some_and(|k| checkpoints >= k)
+        {
+            return Ok(RunOutcome::Interrupted);
+        }
+        if let Some(cb) = opts.progress.as_mut() {
+            if last_report.elapsed().as_secs_f64() > 0.5 || run.stage == Stage::Done {
+                let secs = chunk_t0.elapsed().as_secs_f64().max(1e-9);
+                let rate = chunk_steps as f64 * np / secs;
+                let (target, eta) = match run.stage {
+                    Stage::Shear => {
+                        let left = (spec.shear_time - run.sim.time()).max(0.0) / dt;
+                        (spec.shear_time, Some(left * np / rate.max(1.0)))
+                    }
+                    _ => (spec.max_settle_time, None),
+                };
+                cb(&ProgressInfo {
+                    stage: run.stage,
+                    stage_time: run.sim.time(),
+                    stage_target: target,
+                    particle_steps_per_s: rate,
+                    eta_s: eta,
+                    particles: run.sim.particles().len(),
+                });
+                last_report = Instant::now();
+                chunk_t0 = Instant::now();
+                chunk_steps = 0;
+            }
+        }
+    }
+    book.wall_seconds = wall_before + t_start.elapsed().as_secs_f64();
+    let obs = run.observables();
+    let state = run.sim.state();
+    let summary = RunSummary {
+        granum_version: env!("CARGO_PKG_VERSION").into(),
+        name: scenario.name.clone(),
+        seed: scenario.seed,
+        dt,
+        threads: opts.threads,
+        wall_seconds: book.wall_seconds,
+        particle_steps: book.particle_steps,
+        particle_steps_per_second: book.particle_steps / book.wall_seconds.max(1e-9),
+        n_free: obs.n_free,
+        n_fixed: obs.n_fixed,
+        removed_from_walls: run.removed_from_walls,
+        bed_height: obs.bed_height,
+        stages: book.stages.clone(),
+        resumed: book.resumed,
+        state_digest: format!("{:016x}", state_digest(&state)),
+    };
+    let json =
+        serde_json::to_string_pretty(&summary).map_err(|e| RunError::Other(e.to_string()))?;
+    container::write_file_atomic(&dir.join("run.json"), |w| w.write_all(json.as_bytes()))?;
+    Ok(RunOutcome::Finished(summary))
+}
+
+/// Reads run.json of a finished run.
+pub fn read_summary(dir: &Path) -> Result<RunSummary, RunError> {
+    let p = dir.join("run.json");
+    let text = fs::read_to_string(&p).map_err(io_err(&p))?;
+    serde_json::from_str(&text).map_err(|e| RunError::Other(format!("{}: {e}", p.display())))
+}
+
+fn append_row(path: &Path, run: &CellRun, book: &mut Bookkeeping) -> Result<(), RunError> {
+    let o = run.observables();
+    let d = o.diagnostics;
+    let row = format!(
+        "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{}\n",
+        o.stage.name(),
+        o.time,
+        d.e_kin_trans,
+        d.e_kin_rot,
+        d.e_el_normal,
+        d.e_el_sliding,
+        d.e_el_rolling,
+        d.e_el_torsion,
+        d.contacts,
+        d.max_overlap,
+        o.wall_force_y_right,
+        o.wall_force_y_left,
+        o.bed_height
+    );
+    let mut f = OpenOptions::new()
+        .append(true)
+        .open(path)
+        .map_err(io_err(path))?;
+    f.write_all(row.as_bytes()).map_err(io_err(path))?;
+    book.timeseries_len += row.len() as u64;
+    Ok(())
+}
+
+fn payload(
+    run: &CellRun,
+    book: &Bookkeeping,
+    resolved: &str,
+    sampler: &dyn ShearSampler,
+) -> Vec<u8> {
+    let mut e = Encoder::new();
+    e.put_str(resolved);
+    encode_cell_state(&mut e, &run.state());
+    e.put_u64(book.timeseries_len);
+    e.put_f64(book.wall_seconds);
+    e.put_f64(book.particle_steps);
+    e.put_u32(book.resumed);
+    let stages = serde_json::to_string(&book.stages).unwrap_or_else(|_| "[]".into());
+    e.put_str(&stages);
+    sampler.save(&mut e);
+    e.into_bytes()
+}
+
+fn write_checkpoint(
+    path: &Path,
+    run: &CellRun,
+    book: &Bookkeeping,
+    resolved: &str,
+    sampler: &dyn ShearSampler,
+) -> Result<(), RunError> {
+    let bytes = payload(run, book, resolved, sampler);
+    container::write_atomic(path, CHECKPOINT_KIND, CHECKPOINT_VERSION, &bytes)?;
+    Ok(())
+}
+
+fn write_checkpoint_rotating(
+    dir: &Path,
+    run: &CellRun,
+    book: &mut Bookkeeping,
+    resolved: &str,
+    sampler: &dyn ShearSampler,
+    wall_before: f64,
+    t_start: Instant,
+) -> Result<(), RunError> {
+    book.wall_seconds = wall_before + t_start.elapsed().as_secs_f64();
+    let cur = dir.join("checkpoint.bin");
+    let prev = dir.join("checkpoint.prev.bin");
+    if cur.exists() {
+        fs::rename(&cur, &prev).map_err(io_err(&prev))?;
+    }
+    write_checkpoint(&cur, run, book, resolved, sampler)
+}
+
+fn decode_checkpoint(
+    path: &Path,
+    spec: &CellSpec,
+    resolved: &str,
+    sampler: &mut dyn ShearSampler,
+) -> Result<(CellRun, Bookkeeping), RunError> {
+    let bytes = container::read(path, CHECKPOINT_KIND, &[CHECKPOINT_VERSION])?;
+    let st = |source: StateError| RunError::State {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut d = Decoder::new(&bytes);
+    let saved = d.get_str().map_err(|e| st(e.into()))?;
+    if saved != resolved {
+        return Err(RunError::Other(format!(
+            "{}: the checkpoint belongs to a different scenario than {}; \
+             resume with the run's own scenario.toml or start a new directory",
+            path.display(),
+            path.with_file_name("scenario.toml").display()
+        )));
+    }
+    let state = decode_cell_state(&mut d).map_err(st)?;
+    let timeseries_len = d.get_u64().map_err(|e| st(e.into()))?;
+    let wall_seconds = d.get_f64().map_err(|e| st(e.into()))?;
+    let particle_steps = d.get_f64().map_err(|e| st(e.into()))?;
+    let resumed = d.get_u32().map_err(|e| st(e.into()))?;
+    let stages_json = d.get_str().map_err(|e| st(e.into()))?;
+    let stages: Vec<StageRecord> = serde_json::from_str(stages_json)
+        .map_err(|e| st(StateError::Invalid(format!("stage log: {e}"))))?;
+    sampler.load(&mut d).map_err(|e| st(e.into()))?;
+    d.finish().map_err(|e| st(e.into()))?;
+    let run = CellRun::restore(spec.clone(), state)?;
+    Ok((
+        run,
+        Bookkeeping {
+            timeseries_len,
+            wall_seconds,
+            particle_steps,
+            stages,
+            resumed: resumed + 1,
+        },
+    ))
+}
+
+/// Loads the latest good checkpoint, falling back to the previous one (and
+/// saying so on stderr) when the latest is damaged.
+fn load_checkpoint(
+    dir: &Path,
+    spec: &CellSpec,
+    resolved: &str,
+    sampler: &mut dyn ShearSampler,
+) -> Result<(CellRun, Bookkeeping), RunError> {
+    let cur = dir.join("checkpoint.bin");
+    match decode_checkpoint(&cur, spec, resolved, sampler) {
+        Ok(r) => Ok(r),
+        Err(e) => {
+            let prev = dir.join("checkpoint.prev.bin");
+            if prev.exists() {
+                eprintln!(
+                    "warning: {e}\nwarning: falling back to the previous checkpoint {}",
+                    prev.display()
+                );
+                decode_checkpoint(&prev, spec, resolved, sampler)
+            } else {
+                Err(e)
+            }
+        }
+    }
+}

@@ -1,0 +1,77 @@
+//! `granum run` and `granum preset`.
+
+use crate::progress::Progress;
+use anyhow::{bail, Context, Result};
+use granum_io::scenario::{preset_toml, Preset, Scenario};
+use granum_study::run::{run_cell, NoSampler, RunOptions, RunOutcome};
+use std::path::PathBuf;
+
+pub fn preset(name: &str) -> Result<()> {
+    let p = Preset::from_name(name).map_err(|e| anyhow::anyhow!("{e}"))?;
+    print!("{}", preset_toml(p));
+    Ok(())
+}
+
+pub fn load_scenario(file: Option<PathBuf>, preset: Option<String>) -> Result<Scenario> {
+    match (file, preset) {
+        (Some(f), _) => Scenario::from_file(&f).map_err(|e| anyhow::anyhow!("{e}")),
+        (None, Some(p)) => Ok(Preset::from_name(&p)
+            .map_err(|e| anyhow::anyhow!("{e}"))?
+            .scenario()),
+        (None, None) => bail!("give a scenario file or --preset smoke|quick|paper"),
+    }
+}
+
+pub fn run(
+    scenario: Option<PathBuf>,
+    preset: Option<String>,
+    out: Option<PathBuf>,
+    resume: Option<PathBuf>,
+    threads: usize,
+    mu: Option<Vec<f64>>,
+) -> Result<()> {
+    let (dir, mut scn) = match resume {
+        Some(dir) => {
+            let f = dir.join("scenario.toml");
+            let s = Scenario::from_file(&f).map_err(|e| anyhow::anyhow!("{e}"))?;
+            (dir, s)
+        }
+        None => {
+            let s = load_scenario(scenario, preset)?;
+            let dir = out.unwrap_or_else(|| PathBuf::from(format!("run-{}", s.name)));
+            // an existing run directory is continued with its own scenario
+            let own = dir.join("scenario.toml");
+            if own.exists() && dir.join("checkpoint.bin").exists() {
+                eprintln!("continuing the run in {}", dir.display());
+                let s = Scenario::from_file(&own).map_err(|e| anyhow::anyhow!("{e}"))?;
+                (dir, s)
+            } else {
+                (dir, s)
+            }
+        }
+    };
+    if let Some(m) = mu {
+        scn.contact.mu_s = m[0];
+        scn.contact.mu_r = m[1];
+        scn.contact.mu_t = m[2];
+        scn.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    let mut prog = Progress::new(&scn.name);
+    let mut cb = |p: &granum_study::run::ProgressInfo| prog.show(p);
+    let opts = RunOptions {
+        threads,
+        stop_after_checkpoints: None,
+        progress: Some(&mut cb),
+    };
+    let outcome = run_cell(&dir, &scn, &mut NoSampler, opts)
+        .with_context(|| format!("run in {}", dir.display()))?;
+    prog.finish();
+    if let RunOutcome::Finished(s) = outcome {
+        eprintln!(
+            "done: {} free + {} fixed particles, bed height {:.2} d, {:.1} s wall time, {:.3e} particle-steps/s, digest {}",
+            s.n_free, s.n_fixed, s.bed_height, s.wall_seconds, s.particle_steps_per_second, s.state_digest
+        );
+        eprintln!("results in {}", dir.display());
+    }
+    Ok(())
+}
