@@ -1,0 +1,151 @@
+//! Issue 3: the smoke preset end to end, with its physics checked, and
+//! kill-and-resume bit-identity.
+
+use granum_io::scenario::{Preset, Scenario};
+use granum_study::run::{read_summary, run_cell, NoSampler, RunOptions, RunOutcome};
+
+fn smoke(shear_time: f64) -> Scenario {
+    let mut s = Preset::Smoke.scenario();
+    s.stages.shear_time = shear_time;
+    s.output.checkpoint_every = 10.0;
+    s
+}
+
+#[test]
+fn smoke_preset_end_to_end_physics() {
+    let dir = tempfile::tempdir().unwrap();
+    let scn = Preset::Smoke.scenario();
+    let out = run_cell(dir.path(), &scn, &mut NoSampler, RunOptions::default()).unwrap();
+    let RunOutcome::Finished(sum) = out else {
+        panic!("run did not finish")
+    };
+    // the final state, from the last checkpoint
+    let spec = granum_study::run::cell_spec(&scn, 1);
+    let bytes = granum_io::container::read(
+        &dir.path().join("checkpoint.bin"),
+        granum_study::run::CHECKPOINT_KIND,
+        &[granum_study::run::CHECKPOINT_VERSION],
+    )
+    .unwrap();
+    let mut d = granum_io::container::Decoder::new(&bytes);
+    let _ = d.get_str().unwrap();
+    let st = granum_study::checkpoint::decode_cell_state(&mut d).unwrap();
+    let p = &st.sim.particles;
+    let (hw, v) = (0.5 * spec.width, spec.wall_velocity);
+
+    // wall particles move with the prescribed velocity, sign by side
+    let mut n_fixed = 0;
+    for k in 0..p.len() {
+        if p.kind[k] == granum_dem::Kind::Fixed {
+            n_fixed += 1;
+            let want = if p.pos[k].x > 0.0 { v } else { -v };
+            assert_eq!(p.vel[k].y, want, "fixed particle {} velocity", p.id[k]);
+            assert_eq!(p.vel[k].x, 0.0);
+            assert_eq!(p.omega[k].length(), 0.0);
+        }
+    }
+    assert_eq!(n_fixed, sum.n_fixed);
+    assert!(n_fixed > 50, "rough walls too thin: {n_fixed}");
+
+    // flow next to the right wall moves +y, next to the left wall -y
+    let mean_vy = |sel: &dyn Fn(f64) -> bool| {
+        let (mut s, mut n) = (0.0, 0);
+        for k in 0..p.len() {
+            if p.kind[k] == granum_dem::Kind::Free && sel(p.pos[k].x) && p.pos[k].z > 1.0 {
+                s += p.vel[k].y;
+                n += 1;
+            }
+        }
+        assert!(n > 10, "too few particles near a wall: {n}");
+        s / n as f64
+    };
+    let right = mean_vy(&|x| x > hw - 2.0);
+    let left = mean_vy(&|x| x < -hw + 2.0);
+    assert!(right > 0.3 * v, "right wall region mean v_y = {right}");
+    assert!(left < -0.3 * v, "left wall region mean v_y = {left}");
+
+    // no particle escapes; mass is conserved through the shear stage
+    let mut mass = 0.0;
+    let mut n_free = 0;
+    for k in 0..p.len() {
+        if p.kind[k] == granum_dem::Kind::Free {
+            n_free += 1;
+            mass += p.mass[k];
+            let x = p.pos[k];
+            assert!(x.x.abs() <= hw + 1.0 && x.z >= -1.0 && x.z < 3.0 * spec.height);
+            assert!(x.y >= 0.0 && x.y < spec.length);
+        }
+    }
+    assert_eq!(n_free + sum.removed_from_walls, spec.n_flow);
+    let fill_end = sum.stages.iter().find(|s| s.stage == "fill").unwrap();
+    let shear_end = sum.stages.iter().find(|s| s.stage == "shear").unwrap();
+    assert_eq!(fill_end.particles, shear_end.particles);
+    // mean mass of the distribution is 1: the sample mean of ~400 draws is within 3%
+    assert!((mass / n_free as f64 - 1.0).abs() < 0.03, "mean mass {}", mass / n_free as f64);
+
+    // bed height from the particle volume at packing fractions 0.5..0.66
+    let vol: f64 = (0..p.len())
+        .filter(|&k| p.kind[k] == granum_dem::Kind::Free)
+        .map(|k| 4.0 / 3.0 * std::f64::consts::PI * p.radius[k].powi(3))
+        .sum();
+    let area = spec.width * spec.length;
+    let (h_lo, h_hi) = (vol / (0.66 * area), vol / (0.5 * area) + 1.0);
+    assert!(
+        sum.bed_height > h_lo && sum.bed_height < h_hi,
+        "bed height {} outside [{h_lo}, {h_hi}]",
+        sum.bed_height
+    );
+    assert_eq!(read_summary(dir.path()).unwrap(), sum);
+}
+
+#[test]
+fn kill_and_resume_is_bit_identical() {
+    let scn = smoke(40.0);
+    let full = tempfile::tempdir().unwrap();
+    let RunOutcome::Finished(a) =
+        run_cell(full.path(), &scn, &mut NoSampler, RunOptions::default()).unwrap()
+    else {
+        panic!()
+    };
+    // interrupt after k checkpoints (walls, fill, then mid-shear), discard memory, resume
+    for k in [1u64, 3, 4] {
+        let dir = tempfile::tempdir().unwrap();
+        let opts = RunOptions {
+            stop_after_checkpoints: Some(k),
+            ..Default::default()
+        };
+        assert_eq!(
+            run_cell(dir.path(), &scn, &mut NoSampler, opts).unwrap(),
+            RunOutcome::Interrupted
+        );
+        let RunOutcome::Finished(b) =
+            run_cell(dir.path(), &scn, &mut NoSampler, RunOptions::default()).unwrap()
+        else {
+            panic!()
+        };
+        assert_eq!(a.state_digest, b.state_digest, "after kill at checkpoint {k}");
+        assert_eq!(b.resumed, 1);
+        let ta = std::fs::read_to_string(full.path().join("timeseries.csv")).unwrap();
+        let tb = std::fs::read_to_string(dir.path().join("timeseries.csv")).unwrap();
+        assert_eq!(ta, tb, "time series differ after kill at checkpoint {k}");
+    }
+}
+
+#[test]
+fn threads_do_not_change_the_result() {
+    let scn = smoke(20.0);
+    let mut digests = Vec::new();
+    for threads in [1, 2] {
+        let dir = tempfile::tempdir().unwrap();
+        let opts = RunOptions {
+            threads,
+            ..Default::default()
+        };
+        let RunOutcome::Finished(s) = run_cell(dir.path(), &scn, &mut NoSampler, opts).unwrap()
+        else {
+            panic!()
+        };
+        digests.push(s.state_digest);
+    }
+    assert_eq!(digests[0], digests[1]);
+}
