@@ -44,8 +44,13 @@ pub struct SimConfig {
     pub spatial_sort: bool,
     /// Refuse a dt above t_c/5 unless this is set.
     pub allow_unstable_dt: bool,
-    /// Stop when an overlap exceeds this fraction of the smaller radius.
+    /// Stop when an overlap between two free particles exceeds this fraction
+    /// of the smaller radius.
     pub max_overlap_fraction: f64,
+    /// The same for contacts with fixed particles and walls. A free particle
+    /// caught by prescribed wall motion can be squeezed deeply without any
+    /// numerical blow-up, so this limit is usually looser.
+    pub max_overlap_fraction_fixed: f64,
 }
 
 impl SimConfig {
@@ -59,6 +64,7 @@ impl SimConfig {
             spatial_sort: true,
             allow_unstable_dt: false,
             max_overlap_fraction: 0.25,
+            max_overlap_fraction_fixed: 0.25,
         }
     }
 }
@@ -78,6 +84,8 @@ pub(crate) struct PairSlot {
     pub ti: DVec3,
     /// Couple on P (rolling + torsion).
     pub couple: DVec3,
+    /// Overlap of the last evaluation.
+    pub delta: f64,
 }
 
 /// Per particle-wall data.
@@ -88,6 +96,7 @@ pub(crate) struct WallSlot {
     pub f: DVec3,
     pub tau: DVec3,
     pub couple: DVec3,
+    pub delta: f64,
 }
 
 /// The other body of a contact.
@@ -143,6 +152,20 @@ pub struct Simulation {
     forces_ready: bool,
     pool: Option<Arc<rayon::ThreadPool>>,
     step_limit: StepLimit,
+    timings: Timings,
+}
+
+/// Wall-clock seconds spent per phase since the simulation was created.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timings {
+    /// Pair forces, wall contacts and the per-particle gather.
+    pub forces: f64,
+    /// Verlet-list rebuilds (including spatial sorting and spring carry-over).
+    pub neighbor: f64,
+    /// Kicks and drifts.
+    pub integrate: f64,
+    /// NaN and overlap checks.
+    pub checks: f64,
 }
 
 const CHUNK: usize = 1024;
@@ -237,6 +260,7 @@ impl Simulation {
             forces_ready: false,
             pool,
             step_limit,
+            timings: Timings::default(),
         };
         sim.rebuild();
         Ok(sim)
@@ -414,15 +438,37 @@ impl Simulation {
         self.prepare()?;
         let dt = self.cfg.dt;
         let domain = self.cfg.domain;
-        kick_drift(&mut self.particles, dt, 0.5 * dt, &domain);
+        let t0 = std::time::Instant::now();
+        match &self.pool {
+            Some(pl) => pl.install(|| kick_drift_par(&mut self.particles, dt, 0.5 * dt, &domain)),
+            None => kick_drift(&mut self.particles, dt, 0.5 * dt, &domain),
+        }
+        let t1 = std::time::Instant::now();
         if self.nlist.needs_rebuild(&self.particles.pos, &domain) {
             self.rebuild();
         }
+        let t2 = std::time::Instant::now();
         self.compute_forces();
-        kick(&mut self.particles, 0.5 * dt);
+        let t3 = std::time::Instant::now();
+        match &self.pool {
+            Some(pl) => pl.install(|| kick_par(&mut self.particles, 0.5 * dt)),
+            None => kick(&mut self.particles, 0.5 * dt),
+        }
+        let t4 = std::time::Instant::now();
+        self.timings.integrate += (t1 - t0).as_secs_f64() + (t4 - t3).as_secs_f64();
+        self.timings.neighbor += (t2 - t1).as_secs_f64();
+        self.timings.forces += (t3 - t2).as_secs_f64();
         self.step += 1;
         self.time += dt;
-        self.check()
+        let t5 = std::time::Instant::now();
+        let r = self.check();
+        self.timings.checks += t5.elapsed().as_secs_f64();
+        r
+    }
+
+    /// Seconds spent per phase so far.
+    pub fn timings(&self) -> Timings {
+        self.timings
     }
 
     /// Advances `n` steps.
@@ -449,20 +495,52 @@ impl Simulation {
                 });
             }
         }
-        let limit = self.cfg.max_overlap_fraction;
-        let mut worst: Option<(f64, ContactView)> = None;
-        self.for_each_contact(|c| {
-            let rp = p.radius[c.p];
-            let rmin = match c.partner {
-                ContactPartner::Particle(i) => rp.min(p.radius[i]),
-                ContactPartner::Wall(_) => rp,
-            };
-            let ratio = c.delta / rmin;
-            if ratio > limit && worst.as_ref().is_none_or(|(w, _)| ratio > *w) {
-                worst = Some((ratio, c));
+        let cfg = &self.cfg;
+        let mut worst: Option<(f64, f64, usize, ContactPartner)> = None;
+        let mut consider = |ratio: f64, limit: f64, a: usize, b: ContactPartner| {
+            if ratio > limit && worst.as_ref().is_none_or(|w| ratio > w.0) {
+                worst = Some((ratio, limit, a, b));
             }
+        };
+        for s in &self.slots {
+            if s.touching {
+                let (a, b) = (s.p as usize, s.i as usize);
+                let both_free = p.kind[a] == Kind::Free && p.kind[b] == Kind::Free;
+                let limit = if both_free {
+                    cfg.max_overlap_fraction
+                } else {
+                    cfg.max_overlap_fraction_fixed
+                };
+                consider(
+                    s.delta / p.radius[a].min(p.radius[b]),
+                    limit,
+                    a,
+                    ContactPartner::Particle(b),
+                );
+            }
+        }
+        let nw = self.walls.len();
+        for (k, s) in self.wall_slots.iter().enumerate() {
+            if s.touching {
+                let a = k / nw;
+                consider(
+                    s.delta / p.radius[a],
+                    cfg.max_overlap_fraction_fixed,
+                    a,
+                    ContactPartner::Wall(k % nw),
+                );
+            }
+        }
+        let worst = worst.and_then(|(r, limit, a, b)| {
+            let mut found = None;
+            self.for_each_contact(|c| {
+                if c.p == a && c.partner == b {
+                    found = Some((r, limit, c));
+                }
+            });
+            found
         });
-        if let Some((_, c)) = worst {
+        if let Some((_, limit, c)) = worst {
             let (b, pos_b) = match c.partner {
                 ContactPartner::Particle(i) => {
                     (format!("particle id {}", p.id[i]), p.pos[i].to_array())
@@ -802,6 +880,7 @@ fn pair_kernel(
     let params = species.get(p.species[a], p.species[b]);
     let out = law::evaluate(params, &kin, &mut s.hist, dt);
     s.touching = true;
+    s.delta = delta;
     s.f = out.force;
     s.couple = out.couple;
     s.tp = out.couple + l_p.cross(out.force);
@@ -846,6 +925,7 @@ fn wall_kernel(
     };
     let out = law::evaluate(params, &kin, &mut s.hist, dt);
     s.touching = true;
+    s.delta = delta;
     s.f = out.force;
     s.couple = out.couple;
     s.tau = out.couple + l_p.cross(out.force);
@@ -875,4 +955,61 @@ fn kick(p: &mut Particles, half: f64) {
             p.omega[k] += p.torque[k] * (p.inv_inertia[k] * half);
         }
     }
+}
+
+/// Same arithmetic as [`kick_drift`], over particle chunks in parallel.
+fn kick_drift_par(p: &mut Particles, dt: f64, half: f64, domain: &Domain) {
+    let Particles {
+        pos,
+        vel,
+        omega,
+        force,
+        torque,
+        inv_mass,
+        inv_inertia,
+        kind,
+        ..
+    } = p;
+    pos.par_iter_mut()
+        .zip(vel.par_iter_mut())
+        .zip(omega.par_iter_mut())
+        .enumerate()
+        .with_min_len(CHUNK)
+        .for_each(|(k, ((x, v), w))| {
+            match kind[k] {
+                Kind::Free => {
+                    *v += force[k] * (inv_mass[k] * half);
+                    *x += *v * dt;
+                    *w += torque[k] * (inv_inertia[k] * half);
+                }
+                Kind::Fixed => {
+                    *x += *v * dt;
+                }
+            }
+            *x = domain.wrap(*x);
+        });
+}
+
+/// Same arithmetic as [`kick`], over particle chunks in parallel.
+fn kick_par(p: &mut Particles, half: f64) {
+    let Particles {
+        vel,
+        omega,
+        force,
+        torque,
+        inv_mass,
+        inv_inertia,
+        kind,
+        ..
+    } = p;
+    vel.par_iter_mut()
+        .zip(omega.par_iter_mut())
+        .enumerate()
+        .with_min_len(CHUNK)
+        .for_each(|(k, (v, w))| {
+            if kind[k] == Kind::Free {
+                *v += force[k] * (inv_mass[k] * half);
+                *w += torque[k] * (inv_inertia[k] * half);
+            }
+        });
 }

@@ -4,6 +4,7 @@ pub mod analysis;
 pub mod campaign;
 pub mod cell;
 pub mod fit;
+pub mod reference;
 pub mod rng;
 pub mod run;
 // pub mod samples;

@@ -1,7 +1,10 @@
 //! `granum bench`: speed measurements (never part of the test suite).
 
-use anyhow::Result;
+use anyhow::{bail, Context, Result};
 use clap::Subcommand;
+use granum_study::reference::{reference_simulation, BenchModel};
+use std::path::PathBuf;
+use std::time::Instant;
 
 #[derive(Subcommand)]
 pub enum BenchCmd {
@@ -20,6 +23,27 @@ pub enum BenchCmd {
         /// Untimed settling steps before timing.
         #[arg(long, default_value_t = 4000)]
         settle: u64,
+    },
+    /// The reference case of performance.md, read from a LAMMPS data file.
+    Cell {
+        /// LAMMPS write_data file (atom style sphere; type 2 = fixed wall).
+        #[arg(long)]
+        lammps_data: PathBuf,
+        /// Timed steps.
+        #[arg(long, default_value_t = 10000)]
+        steps: u64,
+        /// Thread counts to measure (comma separated).
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads: Vec<usize>,
+        /// full (sliding + rolling + torsion) or sliding.
+        #[arg(long, default_value = "full")]
+        model: String,
+        /// Untimed steps before timing.
+        #[arg(long, default_value_t = 0)]
+        warmup: u64,
+        /// Turn spatial sorting off.
+        #[arg(long)]
+        no_sort: bool,
     },
 }
 
@@ -51,5 +75,68 @@ pub fn bench(cmd: BenchCmd) -> Result<()> {
             }
             Ok(())
         }
+        BenchCmd::Cell {
+            lammps_data,
+            steps,
+            threads,
+            model,
+            warmup,
+            no_sort,
+        } => {
+            let model = match model.as_str() {
+                "full" => BenchModel::Full,
+                "sliding" | "slide" => BenchModel::Sliding,
+                m => bail!("unknown model {m:?}: expected full or sliding"),
+            };
+            let data = granum_io::lammps::LammpsData::read(&lammps_data)
+                .with_context(|| format!("reading {}", lammps_data.display()))?;
+            for t in threads {
+                let mut sim = reference_simulation(&data, model, t, !no_sort)?;
+                sim.run(warmup)?;
+                let before = sim.timings();
+                let t0 = Instant::now();
+                sim.run(steps)?;
+                let secs = t0.elapsed().as_secs_f64();
+                let after = sim.timings();
+                let n = sim.particles().len();
+                let d = sim.diagnostics();
+                let share = |a: f64, b: f64| 100.0 * (a - b) / secs;
+                let pf = share(after.forces, before.forces);
+                let nb = share(after.neighbor, before.neighbor);
+                let ig = share(after.integrate, before.integrate);
+                println!(
+                    "granum {:?} threads {}: {:.3e} particle-steps/s ({} particles, {} steps, {:.2} s); \
+                     contacts per flow particle {:.3}; time: pair forces {:.0}%, neighbour search {:.0}%, \
+                     integration {:.0}%, other {:.0}%; {} list builds; peak memory {:.0} bytes/particle",
+                    model,
+                    t,
+                    n as f64 * steps as f64 / secs,
+                    n,
+                    steps,
+                    secs,
+                    2.0 * d.contacts as f64 / sim.particles().n_free() as f64,
+                    pf,
+                    nb,
+                    ig,
+                    100.0 - pf - nb - ig,
+                    sim.neighbor_builds(),
+                    peak_rss_bytes() as f64 / n as f64
+                );
+            }
+            Ok(())
+        }
     }
+}
+
+/// Peak resident memory of this process (VmHWM), 0 where unknown.
+fn peak_rss_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse::<u64>().ok())
+        })
+        .map_or(0, |kb| kb * 1024)
 }

@@ -1,0 +1,66 @@
+//! The reference case of the speed comparison (performance.md): a settled
+//! split-bottom cell read from a LAMMPS `write_data` file (atom style sphere;
+//! type 1 free, type 2 fixed wall moving with ±v_y by the sign of x), run
+//! with the study's parameters and the file's box (periodic in y; x and z
+//! open, as LAMMPS's `boundary f p f` without walls).
+
+use granum_dem::{ContactParams, DVec3, DemError, Domain, Kind, Particles, SimConfig, Simulation, SpeciesTable};
+use granum_io::lammps::LammpsData;
+
+/// Which contact law the benchmark runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BenchModel {
+    /// Sliding, rolling and torsion, all μ = 0.5.
+    Full,
+    /// Sliding only, μ_s = 0.5.
+    Sliding,
+}
+
+/// Converts LAMMPS atoms into granum particles (ids kept in file order: the
+/// lowest LAMMPS id gets the lowest granum id).
+pub fn particles_from_lammps(data: &LammpsData, wall_velocity: f64) -> Particles {
+    let mut order: Vec<usize> = (0..data.atoms.len()).collect();
+    order.sort_by_key(|&k| data.atoms[k].id);
+    let mut p = Particles::new();
+    for &k in &order {
+        let a = &data.atoms[k];
+        let r = 0.5 * a.diameter;
+        let mass = a.density * std::f64::consts::PI / 6.0 * a.diameter.powi(3);
+        let kind = if a.atom_type == 2 { Kind::Fixed } else { Kind::Free };
+        let pos = DVec3::from_array(a.position);
+        let idx = p.add_with_mass(pos, r, mass, 0, kind);
+        if kind == Kind::Fixed {
+            let s = if pos.x > 0.0 { wall_velocity } else { -wall_velocity };
+            p.vel[idx] = DVec3::new(0.0, s, 0.0);
+        }
+    }
+    p
+}
+
+/// The reference simulation: dt = 0.001, g = 1, k_n = 2000, all γ = 2.5.
+pub fn reference_simulation(
+    data: &LammpsData,
+    model: BenchModel,
+    threads: usize,
+    spatial_sort: bool,
+) -> Result<Simulation, DemError> {
+    let p = particles_from_lammps(data, 0.0125);
+    let b = data.bounds;
+    let periodic = [false, true, false];
+    let domain = Domain::new(
+        DVec3::new(b[0][0], b[1][0], b[2][0]),
+        DVec3::new(b[0][1], b[1][1], b[2][1]),
+        periodic,
+    );
+    let (mu_r, mu_t) = match model {
+        BenchModel::Full => (0.5, 0.5),
+        BenchModel::Sliding => (0.0, 0.0),
+    };
+    let params = ContactParams::study(2000.0, 2.5, 0.5, mu_r, mu_t);
+    let mut cfg = SimConfig::new(0.001, domain);
+    cfg.gravity = DVec3::new(0.0, 0.0, -1.0);
+    cfg.threads = threads;
+    cfg.spatial_sort = spatial_sort;
+    cfg.max_overlap_fraction_fixed = 1.0;
+    Simulation::new(cfg, p, SpeciesTable::uniform(1, params), vec![])
+}
