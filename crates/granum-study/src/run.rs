@@ -18,6 +18,7 @@ use crate::cell::{CellRun, CellSpec, Progress, Stage};
 use crate::checkpoint::{decode_cell_state, encode_cell_state, state_digest, StateError};
 use granum_io::container::{self, ContainerError, DecodeError, Decoder, Encoder};
 use granum_io::scenario::Scenario;
+use granum_io::vtu::{ParticleFrame, SnapshotSeries};
 use serde::{Deserialize, Serialize};
 use std::fs::{self, OpenOptions};
 use std::io::Write;
@@ -256,6 +257,17 @@ pub fn run_cell(
     let ts_every = steps_for(scenario.output.timeseries_every, dt);
     let ck_every = steps_for(scenario.output.checkpoint_every, dt);
     let sample_every = sampler.every_steps();
+    let snap_every = steps_for(scenario.output.snapshot_every, dt);
+    let snap_dir = dir.join("snapshots");
+    if snap_every != u64::MAX {
+        fs::create_dir_all(&snap_dir).map_err(io_err(&snap_dir))?;
+        // frames written after the checkpoint are dropped from the index
+        let mut series = SnapshotSeries::open(&snap_dir, run.stage.name())
+            .map_err(|e| RunError::Other(e.to_string()))?;
+        series
+            .retain_until(run.sim.time())
+            .map_err(|e| RunError::Other(e.to_string()))?;
+    }
     let mut checkpoints = 0u64;
     let t_start = Instant::now();
     let wall_before = book.wall_seconds;
@@ -316,6 +328,9 @@ pub fn run_cell(
                 if run.stage == Stage::Shear && sample_every != u64::MAX && now % sample_every == 0
                 {
                     sampler.sample(&run)?;
+                }
+                if now % snap_every == 0 {
+                    write_snapshot(&snap_dir, &run, now / snap_every)?;
                 }
                 if now % ck_every == 0 {
                     write_checkpoint_rotating(
@@ -393,6 +408,30 @@ pub fn read_summary(dir: &Path) -> Result<RunSummary, RunError> {
     let p = dir.join("run.json");
     let text = fs::read_to_string(&p).map_err(io_err(&p))?;
     serde_json::from_str(&text).map_err(|e| RunError::Other(format!("{}: {e}", p.display())))
+}
+
+fn write_snapshot(dir: &Path, run: &CellRun, index: u64) -> Result<(), RunError> {
+    let p = run.sim.particles();
+    let a3 = |v: &[granum_dem::DVec3]| v.iter().map(|x| x.to_array()).collect::<Vec<_>>();
+    let (pos, vel, omega, force) = (a3(&p.pos), a3(&p.vel), a3(&p.omega), a3(&p.force));
+    let id: Vec<u64> = p.id.iter().map(|&i| i as u64).collect();
+    let kind: Vec<u8> = p.kind.iter().map(|&k| k as u8).collect();
+    let frame = ParticleFrame {
+        time: run.sim.time(),
+        position: &pos,
+        radius: &p.radius,
+        id: &id,
+        kind: &kind,
+        velocity: &vel,
+        angular_velocity: &omega,
+        force: &force,
+    };
+    let mut series =
+        SnapshotSeries::open(dir, run.stage.name()).map_err(|e| RunError::Other(e.to_string()))?;
+    series
+        .write_frame(index, &frame)
+        .map_err(|e| RunError::Other(e.to_string()))?;
+    Ok(())
 }
 
 fn append_row(path: &Path, run: &CellRun, book: &mut Bookkeeping) -> Result<(), RunError> {
