@@ -26,11 +26,15 @@ impl CellGrid {
     pub fn new(pos: &[DVec3], domain: &Domain, min_cell: f64) -> Self {
         let mut lo = DVec3::splat(f64::INFINITY);
         let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        for x in pos {
+        // non-finite positions (a blown-up particle, reported by the step's
+        // check) must not make the grid infinite; they land in edge cells
+        let mut any = false;
+        for x in pos.iter().filter(|x| x.is_finite()) {
             lo = lo.min(*x);
             hi = hi.max(*x);
+            any = true;
         }
-        if pos.is_empty() {
+        if !any {
             lo = DVec3::ZERO;
             hi = DVec3::ZERO;
         }
@@ -53,7 +57,7 @@ impl CellGrid {
                     grid.n[k] = n;
                 } else {
                     let len = (hi[k] - lo[k]).max(0.0);
-                    let n = ((len / cell).floor() as usize + 1).max(1);
+                    let n = ((len / cell).floor() as usize).saturating_add(1);
                     grid.origin[k] = lo[k];
                     grid.size[k] = cell;
                     grid.n[k] = n;

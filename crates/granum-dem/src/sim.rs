@@ -63,8 +63,8 @@ impl SimConfig {
             threads: 1,
             spatial_sort: true,
             allow_unstable_dt: false,
-            max_overlap_fraction: 0.25,
-            max_overlap_fraction_fixed: 0.25,
+            max_overlap_fraction: 0.5,
+            max_overlap_fraction_fixed: 0.5,
         }
     }
 }

@@ -361,7 +361,7 @@ pub fn central_difference_dvydx(x: &[f64], vy: &[f64]) -> Vec<f64> {
         if row_in.len() < nx {
             break;
         }
-        for i in 0..nx {
+        for (i, out) in row_out.iter_mut().enumerate() {
             let (a, b) = if i == 0 {
                 (0, 1)
             } else if i == nx - 1 {
@@ -369,7 +369,7 @@ pub fn central_difference_dvydx(x: &[f64], vy: &[f64]) -> Vec<f64> {
             } else {
                 (i - 1, i + 1)
             };
-            row_out[i] = (row_in[b] - row_in[a]) / (x[b] - x[a]);
+            *out = (row_in[b] - row_in[a]) / (x[b] - x[a]);
         }
     }
     out
@@ -489,7 +489,7 @@ pub fn row_peak(x: &[f64], g: &[f64], mode: PeakEstimate) -> Option<(usize, f64)
     let d01 = (y1 - y0) / (x1 - x0);
     let d12 = (y2 - y1) / (x2 - x1);
     let d012 = (d12 - d01) / (x2 - x0);
-    if !(d012 < 0.0) {
+    if d012.is_nan() || d012 >= 0.0 {
         return Some((imax, gmax));
     }
     let xs = (0.5 * (x0 + x1) - d01 / (2.0 * d012)).clamp(x0, x2);
@@ -566,7 +566,7 @@ fn row_band(f: &XzFields, iz: usize, opts: &AnalysisOptions, mode: PeakEstimate)
         .iter()
         .copied()
         .fold(f64::NEG_INFINITY, f64::max);
-    if !(rho_max > opts.min_density) {
+    if rho_max.is_nan() || rho_max <= opts.min_density {
         return undefined(UndefinedReason::EmptyRow);
     }
     let g = &f.dvydx[r.clone()];
@@ -615,7 +615,7 @@ pub fn normalised_strain_rate(
             .iter()
             .copied()
             .fold(f64::NEG_INFINITY, f64::max);
-        if !(rho_max > opts.min_density) || g.iter().any(|v| !v.is_finite()) {
+        if rho_max.is_nan() || rho_max <= opts.min_density || g.iter().any(|v| !v.is_finite()) {
             continue;
         }
         if let Some((_, peak)) = row_peak(&f.x, g, opts.peak) {

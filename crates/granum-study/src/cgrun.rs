@@ -141,7 +141,8 @@ impl ShearSampler for CgSampler {
         }
         let len = d.get_u64()?;
         if let Some(s) = &mut self.store {
-            s.truncate(len).map_err(|_| DecodeError::TooLarge { at: 0, value: len })?;
+            s.truncate(len)
+                .map_err(|_| DecodeError::TooLarge { at: 0, value: len })?;
         }
         Ok(())
     }
@@ -172,7 +173,10 @@ pub fn decode_averager_into(d: &mut Decoder, st: &mut AveragerState) -> Result<(
 }
 
 /// The accumulator restricted to blocks `from..` (the steady part).
-pub fn averager_from_block(avg: &TimeAverager, from: usize) -> Result<TimeAverager, granum_cg::CgError> {
+pub fn averager_from_block(
+    avg: &TimeAverager,
+    from: usize,
+) -> Result<TimeAverager, granum_cg::CgError> {
     let st = avg.state();
     let nb = st.n_blocks;
     let per = st.sums.len() / nb.max(1);
@@ -287,7 +291,14 @@ fn encode_snapshot(s: &Snapshot) -> Vec<u8> {
     }
     e.put_usize(s.contacts.len());
     for c in s.contacts {
-        for v in [c.force_on_p, c.couple_on_p, c.x_p, c.branch, c.contact_point, c.normal] {
+        for v in [
+            c.force_on_p,
+            c.couple_on_p,
+            c.x_p,
+            c.branch,
+            c.contact_point,
+            c.normal,
+        ] {
             for x in v {
                 e.put_f64(x);
             }
@@ -317,7 +328,10 @@ fn decode_snapshot(buf: &[u8]) -> Result<OwnedSample, DecodeError> {
     let time = d.get_f64()?;
     let np = d.get_usize()?;
     if np > buf.len() / 80 {
-        return Err(DecodeError::TooLarge { at: 8, value: np as u64 });
+        return Err(DecodeError::TooLarge {
+            at: 8,
+            value: np as u64,
+        });
     }
     let mut particles = Vec::with_capacity(np);
     for _ in 0..np {
@@ -325,11 +339,19 @@ fn decode_snapshot(buf: &[u8]) -> Result<OwnedSample, DecodeError> {
         let vel = get3(&mut d)?;
         let torque = get3(&mut d)?;
         let mass = d.get_f64()?;
-        particles.push(CgParticle { pos, vel, mass, torque });
+        particles.push(CgParticle {
+            pos,
+            vel,
+            mass,
+            torque,
+        });
     }
     let nc = d.get_usize()?;
     if nc > buf.len() / 145 {
-        return Err(DecodeError::TooLarge { at: 0, value: nc as u64 });
+        return Err(DecodeError::TooLarge {
+            at: 0,
+            value: nc as u64,
+        });
     }
     let mut contacts = Vec::with_capacity(nc);
     for _ in 0..nc {
@@ -364,7 +386,10 @@ fn decode_snapshot(buf: &[u8]) -> Result<OwnedSample, DecodeError> {
 
 /// Reads every sample of a sample file, calling `f` for each; a damaged
 /// record stops the read with an error naming the file and the record.
-pub fn read_samples(path: &Path, mut f: impl FnMut(&OwnedSample) -> Result<(), RunError>) -> Result<u64, RunError> {
+pub fn read_samples(
+    path: &Path,
+    mut f: impl FnMut(&OwnedSample) -> Result<(), RunError>,
+) -> Result<u64, RunError> {
     let mut file = File::open(path).map_err(io(path))?;
     let mut buf = Vec::new();
     file.read_to_end(&mut buf).map_err(io(path))?;
@@ -376,7 +401,9 @@ pub fn read_samples(path: &Path, mut f: impl FnMut(&OwnedSample) -> Result<(), R
     let mut n = 0u64;
     while at < buf.len() {
         if buf.len() - at < 16 {
-            return Err(bad(format!("record {n} at byte {at} is truncated (header)")));
+            return Err(bad(format!(
+                "record {n} at byte {at} is truncated (header)"
+            )));
         }
         let len = u64::from_le_bytes(buf[at..at + 8].try_into().unwrap()) as usize;
         let crc = u64::from_le_bytes(buf[at + 8..at + 16].try_into().unwrap());

@@ -322,7 +322,7 @@ fn linear_fit(u: &[f64], y: &[f64], sigma: &[f64]) -> Option<[f64; 6]> {
         suy += w * ui * yi;
     }
     let det = sw * suu - su * su;
-    if !(det > 1e-14 * sw * suu) || !det.is_finite() {
+    if !det.is_finite() || det <= 1e-14 * sw * suu {
         return None;
     }
     let c1 = (sw * suy - su * sy) / det;
@@ -534,7 +534,7 @@ pub fn fit_log(
 ) -> Result<LogFit, FitError> {
     check_points(points, "logarithmic", 3)?;
     let (lo, _) = span(points);
-    if !(s0 < lo) || !s0.is_finite() {
+    if !s0.is_finite() || s0 >= lo {
         return Err(FitError::S0Domain { s0, min: lo });
     }
     let u: Vec<f64> = points.iter().map(|p| (p.s_over_d - s0).ln()).collect();

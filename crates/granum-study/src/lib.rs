@@ -2,12 +2,12 @@
 
 pub mod analysis;
 pub mod campaign;
-pub mod cgrun;
 pub mod cell;
+pub mod cgrun;
+pub mod checkpoint;
 pub mod fit;
 pub mod reference;
 pub mod rng;
 pub mod run;
 pub mod samples;
-pub mod checkpoint;
 pub mod scheduler;

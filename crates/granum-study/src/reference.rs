@@ -4,7 +4,9 @@
 //! with the study's parameters and the file's box (periodic in y; x and z
 //! open, as LAMMPS's `boundary f p f` without walls).
 
-use granum_dem::{ContactParams, DVec3, DemError, Domain, Kind, Particles, SimConfig, Simulation, SpeciesTable};
+use granum_dem::{
+    ContactParams, DVec3, DemError, Domain, Kind, Particles, SimConfig, Simulation, SpeciesTable,
+};
 use granum_io::lammps::LammpsData;
 
 /// Which contact law the benchmark runs.
@@ -16,21 +18,37 @@ pub enum BenchModel {
     Sliding,
 }
 
-/// Converts LAMMPS atoms into granum particles (ids kept in file order: the
-/// lowest LAMMPS id gets the lowest granum id).
+/// Converts LAMMPS atoms into granum particles: granum id = LAMMPS id − 1
+/// (so the order of ids, hence who is P, is kept); velocities of free atoms
+/// are taken from the file when it has them; fixed atoms get ±`wall_velocity`
+/// in y by the sign of x.
 pub fn particles_from_lammps(data: &LammpsData, wall_velocity: f64) -> Particles {
     let mut order: Vec<usize> = (0..data.atoms.len()).collect();
     order.sort_by_key(|&k| data.atoms[k].id);
+    let vels = data.velocities_in_atom_order();
     let mut p = Particles::new();
     for &k in &order {
         let a = &data.atoms[k];
         let r = 0.5 * a.diameter;
         let mass = a.density * std::f64::consts::PI / 6.0 * a.diameter.powi(3);
-        let kind = if a.atom_type == 2 { Kind::Fixed } else { Kind::Free };
+        let kind = if a.atom_type == 2 {
+            Kind::Fixed
+        } else {
+            Kind::Free
+        };
         let pos = DVec3::from_array(a.position);
         let idx = p.add_with_mass(pos, r, mass, 0, kind);
+        p.id[idx] = (a.id as u32).saturating_sub(1);
+        if let (Some(v), Kind::Free) = (&vels, kind) {
+            p.vel[idx] = DVec3::from_array(v[k].0);
+            p.omega[idx] = DVec3::from_array(v[k].1);
+        }
         if kind == Kind::Fixed {
-            let s = if pos.x > 0.0 { wall_velocity } else { -wall_velocity };
+            let s = if pos.x > 0.0 {
+                wall_velocity
+            } else {
+                -wall_velocity
+            };
             p.vel[idx] = DVec3::new(0.0, s, 0.0);
         }
     }
@@ -63,4 +81,41 @@ pub fn reference_simulation(
     cfg.spatial_sort = spatial_sort;
     cfg.max_overlap_fraction_fixed = 1.0;
     Simulation::new(cfg, p, SpeciesTable::uniform(1, params), vec![])
+}
+
+/// Writes particles as a LAMMPS data file description (atom style sphere;
+/// free particles type 1, fixed type 2; velocities included).
+pub fn lammps_from_particles(p: &Particles, bounds: [[f64; 2]; 3], title: &str) -> LammpsData {
+    use granum_io::lammps::{Atom, Velocity};
+    let mut atoms = Vec::with_capacity(p.len());
+    let mut vels = Vec::with_capacity(p.len());
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_by_key(|&k| p.id[k]);
+    for &k in &order {
+        let d = 2.0 * p.radius[k];
+        let volume = std::f64::consts::PI / 6.0 * d * d * d;
+        let id = p.id[k] as u64 + 1;
+        atoms.push(Atom {
+            id,
+            atom_type: if p.kind[k] == Kind::Fixed { 2 } else { 1 },
+            diameter: d,
+            density: p.mass[k] / volume,
+            position: p.pos[k].to_array(),
+            image: None,
+        });
+        vels.push(Velocity {
+            id,
+            velocity: p.vel[k].to_array(),
+            angular_velocity: p.omega[k].to_array(),
+        });
+    }
+    LammpsData {
+        title: title.to_string(),
+        atom_types: 2,
+        bounds,
+        tilt: None,
+        atoms,
+        velocities: Some(vels),
+        ignored_sections: Vec::new(),
+    }
 }

@@ -32,7 +32,7 @@ pub const CHECKPOINT_VERSION: u32 = 1;
 /// Errors of a run.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error("{0}")]
+    #[error(transparent)]
     Dem(#[from] granum_dem::DemError),
     #[error("{path}: {source}")]
     Io {

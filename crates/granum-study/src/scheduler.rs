@@ -456,11 +456,9 @@ impl Scheduler for Local {
                 });
             }
             drop(tx);
-            let mut finished = 0;
-            for (i, o) in rx {
-                finished += 1;
+            for (k, (i, o)) in rx.into_iter().enumerate() {
                 progress(&Progress {
-                    finished,
+                    finished: k + 1,
                     total: n,
                     outcome: &o,
                 });
@@ -590,7 +588,7 @@ impl Slurm {
         s += "fi\n";
         s += "export RAYON_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-1}\"\n";
         s += &format!(
-            "echo \"=== slurm task $TASK (job ${{SLURM_ARRAY_JOB_ID:-?}}) on $(hostname) ===\" >> \"$POINT_DIR/{POINT_LOG}\"\n"
+            "echo \"=== slurm task $TASK (job ${{SLURM_ARRAY_JOB_ID:-?}}) on ${{HOSTNAME:-?}} ===\" >> \"$POINT_DIR/{POINT_LOG}\"\n"
         );
         s += &format!(
             "exec {} >> \"$POINT_DIR/{POINT_LOG}\" 2>&1\n",

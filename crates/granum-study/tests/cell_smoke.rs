@@ -81,7 +81,11 @@ fn smoke_preset_end_to_end_physics() {
     let shear_end = sum.stages.iter().find(|s| s.stage == "shear").unwrap();
     assert_eq!(fill_end.particles, shear_end.particles);
     // mean mass of the distribution is 1: the sample mean of ~400 draws is within 3%
-    assert!((mass / n_free as f64 - 1.0).abs() < 0.03, "mean mass {}", mass / n_free as f64);
+    assert!(
+        (mass / n_free as f64 - 1.0).abs() < 0.03,
+        "mean mass {}",
+        mass / n_free as f64
+    );
 
     // bed height from the particle volume at packing fractions 0.5..0.66
     let vol: f64 = (0..p.len())
@@ -123,7 +127,10 @@ fn kill_and_resume_is_bit_identical() {
         else {
             panic!()
         };
-        assert_eq!(a.state_digest, b.state_digest, "after kill at checkpoint {k}");
+        assert_eq!(
+            a.state_digest, b.state_digest,
+            "after kill at checkpoint {k}"
+        );
         assert_eq!(b.resumed, 1);
         let ta = std::fs::read_to_string(full.path().join("timeseries.csv")).unwrap();
         let tb = std::fs::read_to_string(dir.path().join("timeseries.csv")).unwrap();

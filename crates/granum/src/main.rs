@@ -2,6 +2,7 @@
 //! display only; all logic lives in the library crates.
 
 mod cmd_bench;
+mod cmd_convert;
 mod cmd_run;
 mod progress;
 
@@ -47,6 +48,8 @@ enum Cmd {
         /// smoke, quick or paper.
         name: String,
     },
+    /// Convert LAMMPS data files and granum checkpoints (.data, .bin -> .data, .vtu).
+    Convert { input: PathBuf, output: PathBuf },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -67,6 +70,7 @@ fn main() -> ExitCode {
         } => cmd_run::run(scenario, preset, out, resume, threads, mu),
         Cmd::Preset { name } => cmd_run::preset(&name),
         Cmd::Bench { what } => cmd_bench::bench(what),
+        Cmd::Convert { input, output } => cmd_convert::convert(&input, &output),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

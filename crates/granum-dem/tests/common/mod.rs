@@ -306,3 +306,48 @@ pub fn tilted_gravity(deg: f64) -> DVec3 {
     let th = deg.to_radians();
     DVec3::new(th.sin(), 0.0, -th.cos())
 }
+
+/// Bit patterns of a vector, for exact comparisons (−0 ≠ +0, NaN == NaN).
+pub fn bits(v: DVec3) -> [u64; 3] {
+    [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]
+}
+
+/// Bit patterns of a set of springs.
+pub fn history_bits(h: &History) -> [[u64; 3]; 3] {
+    [bits(h.sliding), bits(h.rolling), bits(h.torsion)]
+}
+
+/// Per particle id: bit patterns of position, velocity, ω, force and torque.
+pub fn particle_bits(sim: &Simulation) -> Vec<(u32, [[u64; 3]; 5])> {
+    let p = sim.particles();
+    let mut out: Vec<(u32, [[u64; 3]; 5])> = (0..p.len())
+        .map(|k| {
+            (
+                p.id[k],
+                [
+                    bits(p.pos[k]),
+                    bits(p.vel[k]),
+                    bits(p.omega[k]),
+                    bits(p.force[k]),
+                    bits(p.torque[k]),
+                ],
+            )
+        })
+        .collect();
+    out.sort_by_key(|e| e.0);
+    out
+}
+
+/// Every spring keyed by ids (pairs, then walls), as bit patterns.
+pub fn spring_bits(sim: &Simulation) -> Vec<(u8, u32, u32, [[u64; 3]; 3])> {
+    let st = sim.state();
+    st.pair_history
+        .iter()
+        .map(|(a, b, h)| (0u8, *a, *b, history_bits(h)))
+        .chain(
+            st.wall_history
+                .iter()
+                .map(|(a, w, h)| (1u8, *a, *w, history_bits(h))),
+        )
+        .collect()
+}

@@ -390,7 +390,7 @@ pub fn detect_steady(
     if series.is_empty() {
         return Err(SteadyError::Empty);
     }
-    if !(opts.k_sigma > 0.0) || !(0.0..=1.0).contains(&opts.min_fraction) {
+    if opts.k_sigma.is_nan() || opts.k_sigma <= 0.0 || !(0.0..=1.0).contains(&opts.min_fraction) {
         return Err(SteadyError::Options(format!(
             "k_sigma = {} must be positive and min_fraction = {} in [0, 1]",
             opts.k_sigma, opts.min_fraction

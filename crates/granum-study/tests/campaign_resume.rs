@@ -1,0 +1,152 @@
+//! Resume logic (a point is done when its products exist) and `study.csv`.
+
+use std::fs;
+
+use granum_study::analysis::{analyse_run, AnalysisOptions, Metrics, XzFields};
+use granum_study::campaign::{
+    collect_rows, is_done, read_csv, rows_from_csv, rows_to_csv, write_csv,
+    write_metrics_and_mark_done, Campaign, CampaignError, Coef, NamedPoint, Plan, PointParams,
+    Preset, StudyRow, DONE_MARKER, METRICS_FILE, PARAMS_FILE,
+};
+
+fn metrics(width: f64) -> Metrics {
+    let x: Vec<f64> = (0..50).map(|i| -14.7 + 0.6 * i as f64).collect();
+    let z: Vec<f64> = (0..50).map(|j| 0.3 + 0.6 * j as f64).collect();
+    let mut f = XzFields::zeros(x.clone(), z.clone());
+    for (iz, &zz) in z.iter().enumerate() {
+        for (ix, &xx) in x.iter().enumerate() {
+            let i = f.index(ix, iz);
+            f.dvydx[i] = (-(xx * xx) / (width * width)).exp();
+            f.density[i] = 1.9;
+            f.p[i] = 31.0 - zz;
+            f.skew_xz[i] = 0.01 * f.p[i];
+        }
+    }
+    let mut m = analyse_run(&f, &[f.clone(), f.clone()], &AnalysisOptions::paper()).unwrap();
+    m.wall_time_s = Some(42.0);
+    m
+}
+
+#[test]
+fn an_interrupted_study_resumes_without_rerunning() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path();
+    let plan = Plan::new(Preset::Quick);
+    let dirs = plan.write_point_dirs(root).unwrap();
+    assert_eq!(dirs.len(), 15);
+    for d in &dirs {
+        let p = PointParams::read(d).unwrap();
+        assert_eq!(p.dir, d.file_name().unwrap().to_str().unwrap());
+    }
+    assert_eq!(plan.pending(root).len(), 15);
+
+    // "Run" the first four points, then simulate a kill in three different states.
+    let order: Vec<_> = plan.run_order().to_vec();
+    for d in &order[..4] {
+        write_metrics_and_mark_done(&plan.point_dir(root, d), &metrics(3.0)).unwrap();
+    }
+    let d4 = plan.point_dir(root, &order[4]);
+    fs::write(d4.join(METRICS_FILE), "{\"truncated\": ").unwrap(); // killed while writing
+    fs::write(d4.join(DONE_MARKER), "done\n").unwrap();
+    let d5 = plan.point_dir(root, &order[5]);
+    fs::write(
+        d5.join(METRICS_FILE),
+        serde_json::to_string(&metrics(3.0)).unwrap(),
+    )
+    .unwrap(); // no marker
+    let d6 = plan.point_dir(root, &order[6]);
+    fs::write(d6.join(DONE_MARKER), "done\n").unwrap(); // marker without metrics
+
+    for d in &order[..4] {
+        assert!(is_done(&plan.point_dir(root, d)));
+    }
+    for d in [&d4, &d5, &d6] {
+        assert!(!is_done(d), "{}", d.display());
+    }
+    let pending: Vec<String> = plan.pending(root).iter().map(|d| d.dir_name()).collect();
+    let want: Vec<String> = order[4..].iter().map(|d| d.dir_name()).collect();
+    assert_eq!(
+        pending, want,
+        "pending keeps the run order and skips the done points"
+    );
+
+    // Rewriting the directories (a restart) leaves the products alone.
+    let before = fs::read_to_string(plan.point_dir(root, &order[0]).join(METRICS_FILE)).unwrap();
+    plan.write_point_dirs(root).unwrap();
+    let after = fs::read_to_string(plan.point_dir(root, &order[0]).join(METRICS_FILE)).unwrap();
+    assert_eq!(before, after);
+    assert!(plan.point_dir(root, &order[0]).join(PARAMS_FILE).is_file());
+    assert_eq!(plan.pending(root).len(), 11);
+
+    // Collected rows: every named point; the shared point fills all four of its names.
+    let rows = collect_rows(&plan, root);
+    assert_eq!(rows.len(), 18);
+    let done_rows = rows.iter().filter(|r| r.is_complete()).count();
+    let expect: usize = order[..4].iter().map(|d| d.members.len()).sum();
+    assert_eq!(done_rows, expect);
+    let b0 = rows.iter().find(|r| r.name == "B_0").unwrap();
+    assert!(b0.is_complete(), "B_0 shares the first (done) run");
+    assert_eq!(b0.wall_time_s, Some(42.0));
+    assert!(b0.s_over_d_err.is_some());
+    eprintln!(
+        "resume: 4 of 15 runs done ({done_rows} of 18 rows complete); pending {}",
+        plan.pending(root).len()
+    );
+}
+
+#[test]
+fn study_csv_round_trip() {
+    let plan = Plan::new(Preset::Smoke);
+    let m = metrics(3.0);
+    let mut rows: Vec<StudyRow> = plan
+        .named
+        .iter()
+        .map(|p| StudyRow::new(p, Some(&m)))
+        .collect();
+    rows[1] = StudyRow::new(&plan.named[1], None); // unfinished point: empty cells
+    rows[2].t_steady = Some(1000.0);
+    let text = rows_to_csv(&rows);
+    eprintln!("{text}");
+    let first = text.lines().next().unwrap();
+    assert_eq!(
+        first,
+        "name,campaign,value,mu_s,mu_r,mu_t,s_over_d,s_over_d_err,max_sqrtK2_over_p,max_sqrtK2_over_p_err,p,t_steady,wall_time_s"
+    );
+    assert!(text.contains("\nA_1,A,1,1,0,0,,,,,,,\n"), "{text}");
+    let back = rows_from_csv(&text, "<test>").unwrap();
+    assert_eq!(back, rows, "floats round-trip exactly");
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("study.csv");
+    write_csv(&path, &rows).unwrap();
+    assert_eq!(read_csv(&path).unwrap(), rows);
+    let b1 = &back[2];
+    assert_eq!((b1.campaign, b1.value), (Campaign::B, Coef::from_int(1)));
+    assert_eq!(b1.mu_s.to_string(), "0.5");
+}
+
+#[test]
+fn malformed_csv_is_reported_with_its_line() {
+    let good = rows_to_csv(&[StudyRow::new(&NamedPoint::parse("C_1").unwrap(), None)]);
+    let bad_header = good.replacen("name", "nom", 1);
+    assert!(matches!(
+        rows_from_csv(&bad_header, "x"),
+        Err(CampaignError::Csv { line: 1, .. })
+    ));
+    let bad_num = good.trim_end().to_string() + "\nC_0.5,C,0.5,0.5,0,0.5,abc,,,,,,\n";
+    match rows_from_csv(&bad_num, "study.csv") {
+        Err(e @ CampaignError::Csv { line: 3, .. }) => {
+            assert!(e.to_string().contains("s_over_d: `abc`"), "{e}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let short = good.trim_end().to_string() + "\nC_0.5,C\n";
+    assert!(matches!(
+        rows_from_csv(&short, "x"),
+        Err(CampaignError::Csv { line: 3, .. })
+    ));
+    let campaign = good.trim_end().to_string() + "\nZ_0.5,Z,0.5,0.5,0,0.5,,,,,,,\n";
+    assert!(matches!(
+        rows_from_csv(&campaign, "x"),
+        Err(CampaignError::Csv { line: 3, .. })
+    ));
+}
