@@ -75,8 +75,9 @@ fn huge_velocity_overlap_stops_the_run_naming_both_particles() {
 /// integration of the confining springs grows without bound.
 fn blow_up(overlap_limit: f64) -> Simulation {
     let mut p = Particles::new();
-    p.add_with_mass(DVec3::new(0.0, 0.0, 3.0), R, 1.0, 0, Kind::Free);
-    let a = p.add_with_mass(DVec3::new(2.0, 0.0, 0.495), R, 1.0, 0, Kind::Free);
+    // the bystander is small enough to float between the walls untouched
+    p.add_with_mass(DVec3::new(0.0, 0.0, 0.495), 0.2, mass(0.2), 0, Kind::Free);
+    let a = p.add_with_mass(DVec3::new(2.0, 0.0, 0.48), R, 1.0, 0, Kind::Free);
     p.vel[a] = DVec3::new(0.1, 0.0, 0.0);
     let mut cfg = SimConfig::new(20.0 * t_c(K_N, GAMMA, 1.0), Domain::open());
     cfg.allow_unstable_dt = true;

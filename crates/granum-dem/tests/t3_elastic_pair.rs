@@ -33,7 +33,7 @@ fn elastic(dt: f64, gap: f64) -> Collision {
     )
 }
 
-/// Scans the contact phase at Δt = t_c/div; returns (min e, max e, max drift).
+/// Scans 20 contact phases at Δt = t_c/div and checks e, duration and energy.
 fn scan(div: f64, tol_e: f64, tol_drift: f64, reference: f64) {
     let dt = TC_ELASTIC / div;
     let e0 = 0.25; // two unit masses at speed 0.5

@@ -22,7 +22,7 @@ fn t7_torsion_spins_down() {
     let t_stop = zero_crossing(rec[k - 1].t, rec[k - 1].w.z, rec[k].t, rec[k].w.z);
     let after = max_abs(&rec, 1.5, 2.0, |x| x.w.z);
     println!(
-        "T7: dω_z/dt = {alpha:.5} (expected −1.0), spin stops at t = {t_stop:.4} (≈ 1), \
+        "T7: dω_z/dt = {alpha:.6} (expected −1.0), spin stops at t = {t_stop:.5} (≈ 1), \
          |ω_z| ≤ {after:.2e} for t ∈ [1.5, 2]"
     );
     assert!(rel(alpha, -1.0) < 5e-3, "dω_z/dt = {alpha}");

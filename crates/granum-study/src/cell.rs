@@ -132,9 +132,10 @@ impl CellSpec {
         c.allow_unstable_dt = self.allow_unstable_dt;
         // A flow particle caught in a hole of the rough bottom layer can be
         // squeezed by the prescribed wall motion against the flat wall behind
-        // it (as in the reference code, which does not stop); that is not a
-        // blow-up. Free-free overlaps keep the strict default.
-        c.max_overlap_fraction_fixed = 1.0;
+        // it; the reference code carries on, and so do we: overlaps with
+        // fixed particles and walls are not treated as a blow-up (NaNs still
+        // are). Free-free overlaps keep the engine's limit.
+        c.max_overlap_fraction_fixed = f64::INFINITY;
         c
     }
 

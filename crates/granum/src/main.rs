@@ -4,7 +4,9 @@
 mod cmd_bench;
 mod cmd_convert;
 mod cmd_run;
+mod cmd_study;
 mod progress;
+mod report;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -48,6 +50,50 @@ enum Cmd {
         /// smoke, quick or paper.
         name: String,
     },
+    /// Run the parameter study (campaigns A-F) and draw its figures and report.
+    Study {
+        /// smoke, quick or paper.
+        #[arg(long, default_value = "smoke")]
+        preset: String,
+        /// Study directory.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Points run in parallel (local scheduler).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Threads per point.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Print the plan (every named point, the shared ones, the distinct count) and stop.
+        #[arg(long)]
+        dry_run: bool,
+        /// Only build the table, fit and report from the points that have finished.
+        #[arg(long)]
+        collect: bool,
+        /// local or slurm.
+        #[arg(long, default_value = "local")]
+        scheduler: String,
+        /// SLURM time limit per task.
+        #[arg(long, default_value = "24:00:00")]
+        slurm_time: String,
+        /// SLURM partition.
+        #[arg(long)]
+        slurm_partition: Option<String>,
+        /// SLURM account.
+        #[arg(long)]
+        slurm_account: Option<String>,
+        /// SLURM memory per task.
+        #[arg(long, default_value = "2G")]
+        slurm_mem: String,
+    },
+    /// Run one point of a study directory (what the schedulers call).
+    RunPoint {
+        dir: PathBuf,
+        #[arg(long)]
+        preset: String,
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
     /// Convert LAMMPS data files and granum checkpoints (.data, .bin -> .data, .vtu).
     Convert { input: PathBuf, output: PathBuf },
     /// Benchmarks.
@@ -70,6 +116,36 @@ fn main() -> ExitCode {
         } => cmd_run::run(scenario, preset, out, resume, threads, mu),
         Cmd::Preset { name } => cmd_run::preset(&name),
         Cmd::Bench { what } => cmd_bench::bench(what),
+        Cmd::Study {
+            preset,
+            out,
+            jobs,
+            threads,
+            dry_run,
+            collect,
+            scheduler,
+            slurm_time,
+            slurm_partition,
+            slurm_account,
+            slurm_mem,
+        } => cmd_study::study(cmd_study::StudyArgs {
+            out: out.unwrap_or_else(|| PathBuf::from(format!("study-{preset}"))),
+            preset,
+            jobs,
+            threads,
+            dry_run,
+            collect,
+            scheduler,
+            slurm_time,
+            slurm_partition,
+            slurm_account,
+            slurm_mem,
+        }),
+        Cmd::RunPoint {
+            dir,
+            preset,
+            threads,
+        } => cmd_study::run_point(&dir, &preset, threads),
         Cmd::Convert { input, output } => cmd_convert::convert(&input, &output),
     };
     match r {

@@ -1,0 +1,246 @@
+//! One parameter point from start to products: the cell run with
+//! coarse graining on the fly, steady-state detection, the time-averaged
+//! fields of the steady window and the run's metrics.
+//!
+//! Products in the point directory, besides the run's own files:
+//! `cg_blocks.bin` (the block accumulator, for re-analysis), `fields.npz`,
+//! `fields.vti`, `profile.csv`, `metrics.json` and the `done` marker.
+
+use crate::analysis::steady::{detect_steady, BlockSeries, SteadyOptions};
+use crate::analysis::{analyse_fields, analyse_run, AnalysisOptions, Estimate, Metrics, XzFields};
+use crate::cgrun::{
+    averager_from_block, block_fields, decode_averager_into, encode_averager, CgSampler, CgSettings,
+};
+use crate::run::{run_cell, RunError, RunOptions, RunOutcome, RunSummary};
+use granum_cg::{Fields, TimeAverager};
+use granum_io::container::{self, Decoder, Encoder};
+use granum_io::scenario::{Scenario, WindowStart};
+use std::fs;
+use std::path::Path;
+
+/// Container kind of the block accumulator file.
+pub const CG_KIND: &str = "cg-blocks";
+pub const CG_VERSION: u32 = 1;
+
+fn other(e: impl std::fmt::Display) -> RunError {
+    RunError::Other(e.to_string())
+}
+
+/// Converts XZ fields into the analysis's row-major layout (`iz * nx + ix`).
+pub fn xz_fields(f: &Fields) -> Result<XzFields, RunError> {
+    let x = f.axes.first().map(|a| a.values.clone()).unwrap_or_default();
+    let z = f.axes.get(1).map(|a| a.values.clone()).unwrap_or_default();
+    let (nx, nz) = (x.len(), z.len());
+    let get = |name: &str| {
+        f.get(name)
+            .ok_or_else(|| other(format!("field {name} missing")))
+    };
+    // the CG grid is x-major (p = ix * nz + iz): transpose
+    let tr = |v: Vec<f64>| {
+        let mut out = vec![0.0; nx * nz];
+        for ix in 0..nx {
+            for iz in 0..nz {
+                out[iz * nx + ix] = v[ix * nz + iz];
+            }
+        }
+        out
+    };
+    let skew = get("skew_stress")?;
+    let mut xf = XzFields::zeros(x, z);
+    xf.vy = tr(get("velocity")?.component(1));
+    xf.dvydx = tr(get("dvy_dx")?.component(0));
+    xf.dvydx_stderr = Some(tr(get("dvy_dx")?.component_se(0)));
+    xf.skew_xy = tr(skew.component(1));
+    xf.skew_yz = tr(skew.component(5));
+    xf.skew_xz = tr(skew.component(2));
+    xf.p = tr(get("pressure")?.component(0));
+    xf.density = tr(get("density")?.component(0));
+    Ok(xf)
+}
+
+/// Runs the cell of one point (resuming what exists) and makes its products.
+pub fn run_point(
+    dir: &Path,
+    scenario: &Scenario,
+    opts: RunOptions,
+) -> Result<Option<Metrics>, RunError> {
+    let settings = CgSettings::from_scenario(scenario);
+    let store = scenario
+        .output
+        .store_samples
+        .then(|| dir.join("samples.bin"));
+    fs::create_dir_all(dir).map_err(|source| RunError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut sampler = CgSampler::new(settings, store)?;
+    let summary = match run_cell(dir, scenario, &mut sampler, opts)? {
+        RunOutcome::Finished(s) => s,
+        RunOutcome::Interrupted => return Ok(None),
+    };
+    let mut e = Encoder::new();
+    encode_averager(&mut e, sampler.avg.state());
+    container::write_atomic(
+        &dir.join("cg_blocks.bin"),
+        CG_KIND,
+        CG_VERSION,
+        e.as_bytes(),
+    )?;
+    let m = analyse_point(dir, scenario, &sampler.avg, &summary)?;
+    Ok(Some(m))
+}
+
+/// Reads the block accumulator of a finished run.
+pub fn load_blocks(dir: &Path, scenario: &Scenario) -> Result<TimeAverager, RunError> {
+    let settings = CgSettings::from_scenario(scenario);
+    let cg = settings.coarse_grainer().map_err(other)?;
+    let avg = TimeAverager::new(&cg, settings.window.0, settings.window.1, settings.n_blocks)
+        .map_err(other)?;
+    let bytes = container::read(&dir.join("cg_blocks.bin"), CG_KIND, &[CG_VERSION])?;
+    let mut st = avg.state().clone();
+    decode_averager_into(&mut Decoder::new(&bytes), &mut st).map_err(other)?;
+    TimeAverager::from_state(st).map_err(other)
+}
+
+/// Mean (F_right − F_left)/2 of the shear rows of timeseries.csv per block.
+fn wall_force_blocks(dir: &Path, t0: f64, t1: f64, nb: usize) -> Vec<f64> {
+    let mut sum = vec![0.0; nb];
+    let mut cnt = vec![0usize; nb];
+    if let Ok(text) = fs::read_to_string(dir.join("timeseries.csv")) {
+        for line in text.lines().skip(1) {
+            let c: Vec<&str> = line.split(',').collect();
+            if c.len() < 12 || c[0] != "shear" {
+                continue;
+            }
+            let (Ok(t), Ok(fr), Ok(fl)) = (
+                c[1].parse::<f64>(),
+                c[10].parse::<f64>(),
+                c[11].parse::<f64>(),
+            ) else {
+                continue;
+            };
+            if t < t0 || t >= t1 {
+                continue;
+            }
+            let b = (((t - t0) / (t1 - t0)) * nb as f64) as usize;
+            if b < nb {
+                sum[b] += 0.5 * (fr - fl);
+                cnt[b] += 1;
+            }
+        }
+    }
+    sum.iter()
+        .zip(&cnt)
+        .map(|(s, &n)| if n > 0 { s / n as f64 } else { f64::NAN })
+        .collect()
+}
+
+/// Steady-state detection, window fields, analysis; writes the products.
+pub fn analyse_point(
+    dir: &Path,
+    scenario: &Scenario,
+    avg: &TimeAverager,
+    summary: &RunSummary,
+) -> Result<Metrics, RunError> {
+    let st = avg.state();
+    let nb = st.n_blocks;
+    let bl = (st.t1 - st.t0) / nb as f64;
+    let t_blocks: Vec<f64> = (0..nb).map(|b| st.t0 + b as f64 * bl).collect();
+    let opts = AnalysisOptions::for_cell(
+        summary.bed_height,
+        0.5 * scenario.geometry.width,
+        scenario.cg.cutoff * scenario.cg.width,
+    );
+    // per-block fields and their band widths
+    let per_block: Vec<Option<XzFields>> = (0..nb)
+        .map(|b| block_fields(avg, b).and_then(|f| xz_fields(&f).ok()))
+        .collect();
+    let s_blocks: Vec<f64> = per_block
+        .iter()
+        .map(|f| {
+            f.as_ref()
+                .and_then(|f| analyse_fields(f, &opts).ok())
+                .and_then(|a| a.s_over_d)
+                .unwrap_or(f64::NAN)
+        })
+        .collect();
+    let force = wall_force_blocks(dir, st.t0, st.t1, nb);
+    let series = vec![
+        BlockSeries::new("wall_shear_force", t_blocks.clone(), force.clone()),
+        BlockSeries::new("s_over_d", t_blocks.clone(), s_blocks),
+    ];
+    let decision = detect_steady(&series, &SteadyOptions::default()).map_err(other)?;
+    let start_block = start_block(scenario, decision.start_time(), &t_blocks);
+    let window = averager_from_block(avg, start_block).map_err(other)?;
+    let fields = window.fields().map_err(other)?;
+    let full = xz_fields(&fields)?;
+    let blocks: Vec<XzFields> = per_block[start_block..].iter().flatten().cloned().collect();
+    let mut m = analyse_run(&full, &blocks, &opts).map_err(other)?;
+    let wetted = scenario.geometry.length * (0.5 * scenario.geometry.width + summary.bed_height);
+    let f_win: Vec<f64> = force[start_block..]
+        .iter()
+        .filter(|v| v.is_finite())
+        .map(|f| f / wetted)
+        .collect();
+    if !f_win.is_empty() {
+        let mean = f_win.iter().sum::<f64>() / f_win.len() as f64;
+        m.wall_shear_stress = Some(Estimate::from_blocks(mean, &f_win));
+    }
+    m.steady = Some(decision);
+    m.wall_time_s = Some(summary.wall_seconds);
+    write_fields(dir, &fields, scenario)?;
+    crate::campaign::write_metrics_and_mark_done(dir, &m).map_err(other)?;
+    Ok(m)
+}
+
+/// The first block of the averaging window: 0 for a window fixed by the
+/// scenario, the block at the detected steady start, or — when the run was
+/// not found steady — the second half of the blocks (the metrics say so).
+pub fn start_block(scenario: &Scenario, steady_start: Option<f64>, t_blocks: &[f64]) -> usize {
+    let nb = t_blocks.len();
+    let bl = if nb > 1 {
+        t_blocks[1] - t_blocks[0]
+    } else {
+        1.0
+    };
+    match scenario.cg.window_start {
+        WindowStart::At(_) => 0,
+        WindowStart::Auto => match steady_start {
+            Some(t) => t_blocks
+                .iter()
+                .position(|&tb| tb >= t - 1e-9 * bl.abs().max(1.0))
+                .unwrap_or(0),
+            None => nb / 2,
+        },
+    }
+}
+
+/// The time-averaged fields of a finished point's averaging window, rebuilt
+/// from its block accumulator and metrics.
+pub fn window_fields(dir: &Path, metrics: &Metrics) -> Result<(Scenario, Fields), RunError> {
+    let scenario = Scenario::from_file(&dir.join("scenario.toml")).map_err(other)?;
+    let avg = load_blocks(dir, &scenario)?;
+    let st = avg.state();
+    let bl = (st.t1 - st.t0) / st.n_blocks as f64;
+    let t_blocks: Vec<f64> = (0..st.n_blocks).map(|b| st.t0 + b as f64 * bl).collect();
+    let steady = metrics.steady.as_ref().and_then(|d| d.start_time());
+    let from = start_block(&scenario, steady, &t_blocks);
+    let fields = averager_from_block(&avg, from)
+        .map_err(other)?
+        .fields()
+        .map_err(other)?;
+    Ok((scenario, fields))
+}
+
+/// Writes fields.npz, fields.vti and profile.csv.
+pub fn write_fields(dir: &Path, fields: &Fields, scenario: &Scenario) -> Result<(), RunError> {
+    let extra = [
+        (
+            "granum_version",
+            format!("\"{}\"", env!("CARGO_PKG_VERSION")),
+        ),
+        ("scenario", format!("\"{}\"", scenario.name)),
+    ];
+    let meta = fields.meta.to_json(&extra);
+    crate::fields_out::write_all(dir, fields, &meta).map_err(other)
+}

@@ -1,0 +1,221 @@
+//! `granum study` and `granum run-point`: the parameter study of study.md.
+
+use anyhow::{bail, Context, Result};
+use granum_io::scenario::Preset as CellPreset;
+use granum_study::campaign::{collect_rows, write_csv, Plan, PointParams, Preset, StudyRow};
+use granum_study::fit::{curve_points_from_rows, fit_master_curve, FitOptions};
+use granum_study::scheduler::{Batch, Local, PointCommand, RunReport, Scheduler, Slurm};
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+pub struct StudyArgs {
+    pub preset: String,
+    pub out: PathBuf,
+    pub jobs: usize,
+    pub threads: usize,
+    pub dry_run: bool,
+    pub collect: bool,
+    pub scheduler: String,
+    pub slurm_time: String,
+    pub slurm_partition: Option<String>,
+    pub slurm_account: Option<String>,
+    pub slurm_mem: String,
+}
+
+/// The scenario of one point: the cell preset with the point's friction.
+pub fn point_scenario(preset: CellPreset, params: &PointParams) -> granum_io::scenario::Scenario {
+    let mut s = preset.scenario();
+    let f = params.friction();
+    s.contact.mu_s = f.mu_s.as_f64();
+    s.contact.mu_r = f.mu_r.as_f64();
+    s.contact.mu_t = f.mu_t.as_f64();
+    s.name = params.dir.clone();
+    s
+}
+
+/// `granum run-point DIR --preset P`: one point of a study (used by the schedulers).
+pub fn run_point(dir: &Path, preset: &str, threads: usize) -> Result<()> {
+    let cell = CellPreset::from_name(preset).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let pj = dir.join("params.json");
+    let text = fs::read_to_string(&pj).with_context(|| format!("reading {}", pj.display()))?;
+    let params =
+        PointParams::from_json(&text).map_err(|e| anyhow::anyhow!("{}: {e}", pj.display()))?;
+    let scn = point_scenario(cell, &params);
+    let mut prog = crate::progress::Progress::new(&params.dir);
+    let mut cb = |p: &granum_study::run::ProgressInfo| prog.show(p);
+    let opts = granum_study::run::RunOptions {
+        threads,
+        stop_after_checkpoints: None,
+        progress: Some(&mut cb),
+    };
+    let m = granum_study::point::run_point(dir, &scn, opts)
+        .with_context(|| format!("point {}", dir.display()))?;
+    prog.finish();
+    if let Some(m) = m {
+        eprintln!(
+            "{}: S/d = {:.3} ± {:.3}, max sqrt(K2)/p = {:.4} ± {:.4}",
+            params.dir,
+            m.s_over_d.value,
+            m.s_over_d.stderr.unwrap_or(f64::NAN),
+            m.skew_max.value,
+            m.skew_max.stderr.unwrap_or(f64::NAN)
+        );
+    }
+    Ok(())
+}
+
+/// A lock on a study directory: refuses a second `granum study` on it.
+struct StudyLock {
+    path: PathBuf,
+}
+
+impl StudyLock {
+    fn take(dir: &Path) -> Result<Self> {
+        let path = dir.join(".granum-study.lock");
+        for _ in 0..2 {
+            match fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    let _ = writeln!(f, "{}", std::process::id());
+                    return Ok(Self { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let pid = fs::read_to_string(&path).unwrap_or_default();
+                    let pid = pid.trim();
+                    let alive = !pid.is_empty() && Path::new(&format!("/proc/{pid}")).exists();
+                    if alive {
+                        bail!(
+                            "{} is in use by another granum study (process {pid}, lock file {}); \
+                             wait for it to finish, or remove the lock file if that process is gone",
+                            dir.display(),
+                            path.display()
+                        );
+                    }
+                    eprintln!(
+                        "removing a stale lock of process {pid} ({})",
+                        path.display()
+                    );
+                    let _ = fs::remove_file(&path);
+                }
+                Err(e) => return Err(e).with_context(|| format!("creating {}", path.display())),
+            }
+        }
+        bail!("could not take the lock {}", path.display())
+    }
+}
+
+impl Drop for StudyLock {
+    fn drop(&mut self) {
+        let _ = fs::remove_file(&self.path);
+    }
+}
+
+pub fn study(a: StudyArgs) -> Result<()> {
+    let preset: Preset = a.preset.parse().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let plan = Plan::new(preset);
+    if a.dry_run {
+        print!("{}", plan.describe());
+        return Ok(());
+    }
+    fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let _lock = StudyLock::take(&a.out)?;
+    plan.write_point_dirs(&a.out)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let t0 = std::time::Instant::now();
+    if !a.collect {
+        let pending: Vec<PathBuf> = plan
+            .pending(&a.out)
+            .into_iter()
+            .map(|d| plan.point_dir(&a.out, d))
+            .collect();
+        eprintln!(
+            "study {}: {} named points, {} distinct, {} to run",
+            a.preset,
+            plan.named_count(),
+            plan.distinct_count(),
+            pending.len()
+        );
+        if !pending.is_empty() {
+            let exe = std::env::current_exe().context("locating the granum executable")?;
+            let cmd = PointCommand::new(
+                exe,
+                [
+                    "run-point".to_string(),
+                    "{dir}".to_string(),
+                    "--preset".to_string(),
+                    a.preset.clone(),
+                    "--threads".to_string(),
+                    a.threads.to_string(),
+                ],
+            );
+            let batch = Batch::new(a.out.clone(), pending, cmd);
+            let report = match a.scheduler.as_str() {
+                "local" => Local {
+                    jobs: a.jobs.max(1),
+                }
+                .run(&batch, &mut |p| eprintln!("{}", p.line()))?,
+                "slurm" => Slurm {
+                    partition: a.slurm_partition.clone(),
+                    time_limit: a.slurm_time.clone(),
+                    cpus_per_task: a.threads.max(1) as u32,
+                    mem: a.slurm_mem.clone(),
+                    account: a.slurm_account.clone(),
+                }
+                .run(&batch, &mut |p| eprintln!("{}", p.line()))?,
+                s => bail!("unknown scheduler {s:?}: expected local or slurm"),
+            };
+            match report {
+                RunReport::Completed { outcomes } => {
+                    let failed: Vec<_> = outcomes.iter().filter(|o| !o.succeeded()).collect();
+                    for f in &failed {
+                        eprintln!(
+                            "point failed: {} (see {}/point.log)",
+                            f.dir.display(),
+                            f.dir.display()
+                        );
+                    }
+                    if !failed.is_empty() {
+                        eprintln!(
+                            "{} of {} points failed; the table and figures show the rest",
+                            failed.len(),
+                            outcomes.len()
+                        );
+                    }
+                }
+                RunReport::Submitted {
+                    job_id, n_tasks, ..
+                } => {
+                    println!("submitted SLURM job array {job_id} with {n_tasks} tasks; when it has finished run:\n    granum study --preset {} --out {} --collect", a.preset, a.out.display());
+                    return Ok(());
+                }
+                RunReport::Manual { instructions, .. } => {
+                    println!("{instructions}");
+                    return Ok(());
+                }
+            }
+        }
+    }
+    let rows = collect_rows(&plan, &a.out);
+    write_csv(&a.out.join("study.csv"), &rows).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let files = crate::report::write_report(&a.out, &a.preset, &plan, &rows)?;
+    let done = rows.iter().filter(|r| r.s_over_d.is_some()).count();
+    eprintln!(
+        "study {}: {done} of {} named points have results ({:.0} s); table {}, report {}",
+        a.preset,
+        rows.len(),
+        t0.elapsed().as_secs_f64(),
+        a.out.join("study.csv").display(),
+        files.display()
+    );
+    Ok(())
+}
+
+/// The master-curve fit of the study's rows (campaign A excluded).
+pub fn master_curve(rows: &[StudyRow]) -> granum_study::fit::MasterCurve {
+    let pts = curve_points_from_rows(rows);
+    fit_master_curve(&pts, &FitOptions::default())
+}
