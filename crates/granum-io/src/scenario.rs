@@ -525,8 +525,8 @@ impl Preset {
     /// mu_r = mu_t = 0) as friction.
     pub fn scenario(self) -> Scenario {
         let (w, l, h, v, t, stage_cap) = match self {
-            Preset::Smoke => (10.0, 4.0, 10.0, 0.05, 200.0, 300.0),
-            Preset::Quick => (20.0, 8.0, 18.75, 0.025, 750.0, 500.0),
+            Preset::Smoke => (10.0, 4.0, 10.0, 0.05, 600.0, 300.0),
+            Preset::Quick => (20.0, 8.0, 18.75, 0.025, 2000.0, 500.0),
             Preset::Paper => (30.0, 20.0, 30.0, 0.0125, 4000.0, 1000.0),
         };
         let (checkpoint_every, sample_every, window_start, n_blocks) = match self {

@@ -298,6 +298,9 @@ impl CellRun {
                     }
                     self.sim.step()?;
                     self.last_steps += 1;
+                    if self.sim.step_count() % self.spec.check_every == 0 {
+                        self.absorb_trapped()?;
+                    }
                 }
                 Stage::Walls | Stage::Fill => {
                     self.sim.step()?;
@@ -318,6 +321,27 @@ impl CellRun {
             }
         }
         Ok(Progress::Running)
+    }
+
+    /// Takes out flow particles that have entered the rough walls (see
+    /// [`remove_trapped`]); the simulation continues from the same state.
+    fn absorb_trapped(&mut self) -> Result<(), DemError> {
+        let hw = 0.5 * self.spec.width;
+        let p = self.sim.particles();
+        let any = (0..p.len())
+            .any(|k| p.kind[k] == Kind::Free && (p.pos[k].z < 0.0 || p.pos[k].x.abs() > hw));
+        if !any {
+            return Ok(());
+        }
+        let mut state = self.sim.state();
+        self.removed_from_walls += remove_trapped(&mut state, hw);
+        self.sim = Simulation::from_state(
+            self.spec.sim_config(),
+            state,
+            self.spec.species(),
+            self.spec.flat_walls(),
+        )?;
+        Ok(())
     }
 
     fn finish_stage(&mut self) -> Result<(), DemError> {
@@ -362,27 +386,7 @@ impl CellRun {
             }
             Stage::Fill => {
                 let mut state = self.sim.state();
-                // A flow particle that settled into a hole of the rough wall
-                // layer (centre below z = 0 or beyond |x| = W/2) would be
-                // crushed by the prescribed wall motion: remove it, and drop
-                // the springs that involve it.
-                let p = &state.particles;
-                let trapped: Vec<u32> = (0..p.len())
-                    .filter(|&k| {
-                        p.kind[k] == Kind::Free && (p.pos[k].z < 0.0 || p.pos[k].x.abs() > hw)
-                    })
-                    .map(|k| p.id[k])
-                    .collect();
-                if !trapped.is_empty() {
-                    let gone = |id: u32| trapped.binary_search(&id).is_ok();
-                    let ids = state.particles.id.clone();
-                    state.particles.retain(|k| !gone(ids[k]));
-                    state.pair_history.retain(|&(a, b, _)| !gone(a) && !gone(b));
-                    state.wall_history.retain(|&(a, _, _)| !gone(a));
-                }
-                self.removed_from_walls += trapped.len();
-                state.time = 0.0;
-                state.step = 0;
+                self.removed_from_walls += remove_trapped(&mut state, hw);
                 let v = spec.wall_velocity;
                 let p = &mut state.particles;
                 for k in 0..p.len() {
@@ -440,6 +444,32 @@ impl CellRun {
             n_fixed,
         }
     }
+}
+
+/// Removes free particles inside the rough walls (centre below z = 0 or
+/// beyond |x| = W/2) and the springs that involve them; returns how many.
+///
+/// A flow particle that has fallen into a hole of the rough wall layer
+/// would be crushed by the prescribed wall motion (against the flat wall
+/// behind the layer, or between the two halves of the split): it is taken
+/// out and counted (`removed_from_walls` in run.json).
+fn remove_trapped(state: &mut SimState, hw: f64) -> usize {
+    let p = &state.particles;
+    let trapped: Vec<u32> = (0..p.len())
+        .filter(|&k| p.kind[k] == Kind::Free && (p.pos[k].z < 0.0 || p.pos[k].x.abs() > hw))
+        .map(|k| p.id[k])
+        .collect();
+    if trapped.is_empty() {
+        return 0;
+    }
+    let mut sorted = trapped.clone();
+    sorted.sort_unstable();
+    let gone = |id: u32| sorted.binary_search(&id).is_ok();
+    let ids = state.particles.id.clone();
+    state.particles.retain(|k| !gone(ids[k]));
+    state.pair_history.retain(|&(a, b, _)| !gone(a) && !gone(b));
+    state.wall_history.retain(|&(a, _, _)| !gone(a));
+    trapped.len()
 }
 
 /// Per-sample global quantities.

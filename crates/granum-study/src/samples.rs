@@ -59,14 +59,18 @@ impl SampleBuffers {
                             kind: ContactKind::ContactToP,
                         });
                     } else if i_free {
-                        // the engine's P is fixed: make the free particle P
+                        // the engine's P is fixed: make the free particle P. The
+                        // segment x_free − c = −(R_I − δ/2) n is taken from the
+                        // normal (periodic-safe: x_I and c may lie on opposite
+                        // sides of the periodic boundary).
                         let x = p.pos[i];
+                        let beta = -(p.radius[i] - 0.5 * c.delta) * c.normal;
                         self.contacts.push(CgContact {
                             force_on_p: (-c.force_on_p).to_array(),
                             couple_on_p: (-c.couple_on_p).to_array(),
                             x_p: x.to_array(),
-                            branch: (x - c.contact_point).to_array(),
-                            contact_point: c.contact_point.to_array(),
+                            branch: beta.to_array(),
+                            contact_point: (x - beta).to_array(),
                             normal: (-c.normal).to_array(),
                             kind: ContactKind::ContactToP,
                         });

@@ -79,7 +79,13 @@ fn smoke_preset_end_to_end_physics() {
     assert_eq!(n_free + sum.removed_from_walls, spec.n_flow);
     let fill_end = sum.stages.iter().find(|s| s.stage == "fill").unwrap();
     let shear_end = sum.stages.iter().find(|s| s.stage == "shear").unwrap();
-    assert_eq!(fill_end.particles, shear_end.particles);
+    // only particles trapped inside the rough walls are taken out (counted)
+    assert!(shear_end.particles <= fill_end.particles);
+    assert!(
+        sum.removed_from_walls * 20 < spec.n_flow,
+        "{} removed",
+        sum.removed_from_walls
+    );
     // mean mass of the distribution is 1: the sample mean of ~400 draws is within 3%
     assert!(
         (mass / n_free as f64 - 1.0).abs() < 0.03,
