@@ -387,6 +387,9 @@ impl CellRun {
             Stage::Fill => {
                 let mut state = self.sim.state();
                 self.removed_from_walls += remove_trapped(&mut state, hw);
+                // the shear stage starts at t = 0 (physics.md §3.5)
+                state.time = 0.0;
+                state.step = 0;
                 let v = spec.wall_velocity;
                 let p = &mut state.particles;
                 for k in 0..p.len() {

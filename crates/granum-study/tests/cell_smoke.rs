@@ -162,3 +162,26 @@ fn threads_do_not_change_the_result() {
     }
     assert_eq!(digests[0], digests[1]);
 }
+
+#[test]
+fn shear_stage_starts_at_time_zero_and_lasts_shear_time() {
+    let scn = smoke(20.0);
+    let dir = tempfile::tempdir().unwrap();
+    let RunOutcome::Finished(s) =
+        run_cell(dir.path(), &scn, &mut NoSampler, RunOptions::default()).unwrap()
+    else {
+        panic!()
+    };
+    let shear = s.stages.iter().find(|r| r.stage == "shear").unwrap();
+    let dt = s.dt;
+    assert!(
+        (shear.end_time - 20.0).abs() <= dt,
+        "shear ended at {}",
+        shear.end_time
+    );
+    assert_eq!(shear.steps, (20.0 / dt).round() as u64);
+    let ts = std::fs::read_to_string(dir.path().join("timeseries.csv")).unwrap();
+    let first_shear = ts.lines().find(|l| l.starts_with("shear,")).unwrap();
+    let t: f64 = first_shear.split(',').nth(1).unwrap().parse().unwrap();
+    assert!(t < 1.0 + dt, "first shear row at t = {t}");
+}

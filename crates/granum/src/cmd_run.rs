@@ -3,7 +3,7 @@
 use crate::progress::Progress;
 use anyhow::{bail, Context, Result};
 use granum_io::scenario::{preset_toml, Preset, Scenario};
-use granum_study::run::{run_cell, NoSampler, RunOptions, RunOutcome};
+use granum_study::run::RunOptions;
 use std::path::PathBuf;
 
 pub fn preset(name: &str) -> Result<()> {
@@ -63,15 +63,27 @@ pub fn run(
         stop_after_checkpoints: None,
         progress: Some(&mut cb),
     };
-    let outcome = run_cell(&dir, &scn, &mut NoSampler, opts)
+    let metrics = granum_study::point::run_point(&dir, &scn, opts)
         .with_context(|| format!("run in {}", dir.display()))?;
     prog.finish();
-    if let RunOutcome::Finished(s) = outcome {
+    let s = granum_study::run::read_summary(&dir)?;
+    eprintln!(
+        "done: {} free + {} fixed particles ({} taken out of the rough walls), bed height {:.2} d, {:.1} s wall time, {:.3e} particle-steps/s, digest {}",
+        s.n_free, s.n_fixed, s.removed_from_walls, s.bed_height, s.wall_seconds, s.particle_steps_per_second, s.state_digest
+    );
+    if let Some(m) = metrics {
         eprintln!(
-            "done: {} free + {} fixed particles, bed height {:.2} d, {:.1} s wall time, {:.3e} particle-steps/s, digest {}",
-            s.n_free, s.n_fixed, s.bed_height, s.wall_seconds, s.particle_steps_per_second, s.state_digest
+            "S/d = {:.3} ± {:.3}, max sqrt(K2)/p = {:.4} ± {:.4}, steady: {}",
+            m.s_over_d.value,
+            m.s_over_d.stderr.unwrap_or(f64::NAN),
+            m.skew_max.value,
+            m.skew_max.stderr.unwrap_or(f64::NAN),
+            m.steady.as_ref().map(|d| d.summary()).unwrap_or_default()
         );
-        eprintln!("results in {}", dir.display());
     }
+    eprintln!(
+        "results in {} (metrics.json, profiles.csv, fields, timeseries.csv)",
+        dir.display()
+    );
     Ok(())
 }

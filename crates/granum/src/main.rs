@@ -2,6 +2,7 @@
 //! display only; all logic lives in the library crates.
 
 mod cmd_bench;
+mod cmd_cg;
 mod cmd_convert;
 mod cmd_run;
 mod cmd_study;
@@ -50,6 +51,28 @@ enum Cmd {
         /// smoke, quick or paper.
         name: String,
     },
+    /// Coarse-grain a run's stored samples again (other width, grid or window).
+    Cg {
+        /// Run directory (with samples.bin).
+        dir: PathBuf,
+        /// Kernel width w (standard deviation); the cutoff stays the scenario's multiple of w.
+        #[arg(long)]
+        width: Option<f64>,
+        /// Grid points in x and z.
+        #[arg(long, num_args = 2, value_names = ["NX", "NZ"])]
+        grid: Option<Vec<usize>>,
+        /// Averaging window in shear time.
+        #[arg(long, num_args = 2, value_names = ["T0", "T1"])]
+        window: Option<Vec<f64>>,
+        /// Blocks for the error bars.
+        #[arg(long)]
+        blocks: Option<usize>,
+        /// Output directory (default: a subdirectory of the run named by the settings).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Analyse a finished run again: steady state, shear band, skew stress -> metrics.json.
+    Analyze { dir: PathBuf },
     /// Run the parameter study (campaigns A-F) and draw its figures and report.
     Study {
         /// smoke, quick or paper.
@@ -141,6 +164,22 @@ fn main() -> ExitCode {
             slurm_account,
             slurm_mem,
         }),
+        Cmd::Cg {
+            dir,
+            width,
+            grid,
+            window,
+            blocks,
+            out,
+        } => cmd_cg::cg(cmd_cg::CgArgs {
+            dir,
+            width,
+            grid,
+            window,
+            blocks,
+            out,
+        }),
+        Cmd::Analyze { dir } => cmd_cg::analyze(&dir),
         Cmd::RunPoint {
             dir,
             preset,
