@@ -1,0 +1,84 @@
+//! Input samples: what a producer (the DEM glue, or a file reader) hands to
+//! the coarse-grainer at each sampled time step.
+//!
+//! The types are plain data in the simulation's units (d, m, √(d/g)). The
+//! producer
+//!
+//! - passes **free particles only** (fixed wall particles are excluded from
+//!   every particle field, physics.md §4.2);
+//! - passes every physical contact **once**, with the free particle as P for
+//!   contacts with fixed particles or walls (physics.md §4.3: only `I_TO_P` and
+//!   `CONTACT_TO_P` ever arrive; `I_TO_CONTACT` and fixed–fixed never do).
+
+/// Which part of the branch vector carries the contact stress
+/// (physics.md §4.3, table).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ContactKind {
+    /// Free–free contact: the segment runs x_I → x_P, `branch` = x_P − x_I
+    /// (minimum image, i.e. n·r_PI).
+    IToP,
+    /// Free particle P against a fixed particle or a wall: the segment runs
+    /// c → x_P, `branch` = x_P − c. Such a contact also feeds the boundary
+    /// force density and the boundary couple density at the contact point.
+    ContactToP,
+}
+
+/// One free particle at one sampled instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CgParticle {
+    /// Centre position x_α.
+    pub pos: [f64; 3],
+    /// Translational velocity v_α.
+    pub vel: [f64; 3],
+    /// Mass m_α.
+    pub mass: f64,
+    /// Total contact torque τ_α on the particle this step (Σ over its
+    /// contacts of ±T + lever arm × force, physics.md §1.7); used only by the
+    /// angular-momentum check (physics.md T13(b)).
+    pub torque: [f64; 3],
+}
+
+/// One physical contact at one sampled instant, oriented with P as in
+/// physics.md §4.3.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CgContact {
+    /// Force on P, F = F_n + F_s (rolling and torsion couples excluded).
+    pub force_on_p: [f64; 3],
+    /// Rolling + torsion couple T acting on P.
+    pub couple_on_p: [f64; 3],
+    /// Centre of P.
+    pub x_p: [f64; 3],
+    /// Segment vector β = B − A, periodic-safe: x_P − x_I = n r_PI for
+    /// [`ContactKind::IToP`], x_P − c for [`ContactKind::ContactToP`]. The
+    /// segment is always [x_P − β, x_P].
+    pub branch: [f64; 3],
+    /// Contact point c.
+    pub contact_point: [f64; 3],
+    /// Unit contact normal in 3-D, pointing from I to P.
+    pub normal: [f64; 3],
+    /// Integral type.
+    pub kind: ContactKind,
+}
+
+impl CgContact {
+    /// Start A of the stress-carrying segment, x_P − β.
+    #[inline]
+    pub fn segment_start(&self) -> [f64; 3] {
+        [
+            self.x_p[0] - self.branch[0],
+            self.x_p[1] - self.branch[1],
+            self.x_p[2] - self.branch[2],
+        ]
+    }
+}
+
+/// A zero-copy view of one sampled instant.
+#[derive(Clone, Copy, Debug)]
+pub struct Snapshot<'a> {
+    /// Simulation time of the sample (decides the averaging window and block).
+    pub time: f64,
+    /// Free particles.
+    pub particles: &'a [CgParticle],
+    /// Contacts, each once.
+    pub contacts: &'a [CgContact],
+}
