@@ -53,6 +53,10 @@ impl Diagnostics {
 
 impl Simulation {
     /// Computes energies and contact statistics of the current state.
+    ///
+    /// Every sum runs in the order of particle ids (and of contact keys), not
+    /// of the engine's spatially sorted storage, so the figures are
+    /// bit-identical between a run and the same run resumed from a checkpoint.
     pub fn diagnostics(&self) -> Diagnostics {
         let p = self.particles();
         let mut d = Diagnostics {
@@ -60,32 +64,48 @@ impl Simulation {
             step: self.step_count(),
             ..Default::default()
         };
-        for k in 0..p.len() {
-            if p.kind[k] == Kind::Free {
-                d.e_kin_trans += 0.5 * p.mass[k] * p.vel[k].length_squared();
-                d.e_kin_rot += 0.5 * p.inertia(k) * p.omega[k].length_squared();
-            }
+        let mut order: Vec<usize> = (0..p.len()).filter(|&k| p.kind[k] == Kind::Free).collect();
+        order.sort_unstable_by_key(|&k| p.id[k]);
+        for &k in &order {
+            d.e_kin_trans += 0.5 * p.mass[k] * p.vel[k].length_squared();
+            d.e_kin_rot += 0.5 * p.inertia(k) * p.omega[k].length_squared();
         }
         let species = self.species();
         let walls = self.walls();
+        let mut terms: Vec<(u64, [f64; 4])> = Vec::new();
         self.for_each_contact(|c| {
-            let (par, rmin) = match c.partner {
+            let (par, rmin, key) = match c.partner {
                 ContactPartner::Particle(i) => (
                     species.get(p.species[c.p], p.species[i]),
                     p.radius[c.p].min(p.radius[i]),
+                    ((p.id[c.p] as u64) << 32) | p.id[i] as u64,
                 ),
-                ContactPartner::Wall(w) => {
-                    (species.get(p.species[c.p], walls[w].species), p.radius[c.p])
-                }
+                ContactPartner::Wall(w) => (
+                    species.get(p.species[c.p], walls[w].species),
+                    p.radius[c.p],
+                    ((p.id[c.p] as u64) << 32) | (u32::MAX - w as u32) as u64,
+                ),
             };
             d.contacts += 1;
-            d.e_el_normal += 0.5 * par.k_n * c.delta * c.delta;
-            d.e_el_sliding += 0.5 * par.k_s * c.history.sliding.length_squared();
-            d.e_el_rolling += 0.5 * par.k_r * c.history.rolling.length_squared();
-            d.e_el_torsion += 0.5 * par.k_t * c.history.torsion.length_squared();
+            terms.push((
+                key,
+                [
+                    0.5 * par.k_n * c.delta * c.delta,
+                    0.5 * par.k_s * c.history.sliding.length_squared(),
+                    0.5 * par.k_r * c.history.rolling.length_squared(),
+                    0.5 * par.k_t * c.history.torsion.length_squared(),
+                ],
+            ));
             d.max_overlap = d.max_overlap.max(c.delta);
             d.max_overlap_ratio = d.max_overlap_ratio.max(c.delta / rmin);
         });
+        terms.sort_unstable_by_key(|t| t.0);
+        for (_, e) in &terms {
+            d.e_el_normal += e[0];
+            d.e_el_sliding += e[1];
+            d.e_el_rolling += e[2];
+            d.e_el_torsion += e[3];
+        }
         let nf = p.n_free();
         d.contacts_per_particle = if nf > 0 {
             d.contacts as f64 / nf as f64

@@ -420,7 +420,10 @@ impl CellRun {
         let mut n_free = 0usize;
         let mut n_fixed = 0usize;
         let mut tops: Vec<f64> = Vec::new();
-        for k in 0..p.len() {
+        // sums in id order: identical after a resume (storage order changes)
+        let mut order: Vec<usize> = (0..p.len()).collect();
+        order.sort_unstable_by_key(|&k| p.id[k]);
+        for k in order {
             match p.kind[k] {
                 Kind::Fixed => {
                     n_fixed += 1;

@@ -225,12 +225,11 @@ pub fn run_cell(
     fs::create_dir_all(dir).map_err(io_err(dir))?;
     let resolved = scenario.resolved_toml();
     let scn_path = dir.join("scenario.toml");
-    let ck_path = dir.join("checkpoint.bin");
     let ts_path = dir.join("timeseries.csv");
     let spec = cell_spec(scenario, opts.threads);
     let dt = spec.dt;
 
-    let (mut run, mut book) = if ck_path.exists() {
+    let (mut run, mut book) = if has_checkpoint(dir) {
         let (run, book) = load_checkpoint(dir, &spec, &resolved, sampler)?;
         (run, book)
     } else {
@@ -481,6 +480,18 @@ fn payload(
     e.into_bytes()
 }
 
+/// Fault injection for the interruption tests: when the environment variable
+/// `GRANUM_FAULT_ABORT_IN_CHECKPOINT` is `k`, the process aborts half-way
+/// through writing its k-th checkpoint (counted from 1 within one process),
+/// as a power cut or `kill -9` during the write would.
+fn abort_in_checkpoint_at() -> Option<u64> {
+    std::env::var("GRANUM_FAULT_ABORT_IN_CHECKPOINT")
+        .ok()
+        .and_then(|v| v.parse().ok())
+}
+
+static CHECKPOINTS_WRITTEN: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 fn write_checkpoint(
     path: &Path,
     run: &CellRun,
@@ -489,7 +500,21 @@ fn write_checkpoint(
     sampler: &dyn ShearSampler,
 ) -> Result<(), RunError> {
     let bytes = payload(run, book, resolved, sampler);
-    container::write_atomic(path, CHECKPOINT_KIND, CHECKPOINT_VERSION, &bytes)?;
+    let n = CHECKPOINTS_WRITTEN.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+    if abort_in_checkpoint_at() == Some(n) {
+        let mut chunks = 0;
+        container::write_atomic_with(path, CHECKPOINT_KIND, CHECKPOINT_VERSION, &bytes, |w, b| {
+            chunks += 1;
+            if chunks == 2 {
+                w.write_all(&b[..b.len() / 2])?;
+                w.flush()?;
+                std::process::abort();
+            }
+            w.write_all(b)
+        })?;
+    } else {
+        container::write_atomic(path, CHECKPOINT_KIND, CHECKPOINT_VERSION, &bytes)?;
+    }
     Ok(())
 }
 
@@ -503,13 +528,30 @@ fn write_checkpoint_rotating(
     t_start: Instant,
 ) -> Result<(), RunError> {
     book.wall_seconds = wall_before + t_start.elapsed().as_secs_f64();
+    // new file first (atomic), then rotate: at every instant at least one
+    // complete checkpoint exists under one of the three names
     let cur = dir.join("checkpoint.bin");
+    let new = dir.join("checkpoint.new.bin");
     let prev = dir.join("checkpoint.prev.bin");
+    write_checkpoint(&new, run, book, resolved, sampler)?;
     if cur.exists() {
         fs::rename(&cur, &prev).map_err(io_err(&prev))?;
     }
-    write_checkpoint(&cur, run, book, resolved, sampler)
+    fs::rename(&new, &cur).map_err(io_err(&cur))?;
+    Ok(())
 }
+
+/// True when `dir` holds a checkpoint to resume from.
+pub fn has_checkpoint(dir: &Path) -> bool {
+    CHECKPOINT_FILES.iter().any(|f| dir.join(f).exists())
+}
+
+/// Checkpoint files, newest first.
+const CHECKPOINT_FILES: [&str; 3] = [
+    "checkpoint.bin",
+    "checkpoint.new.bin",
+    "checkpoint.prev.bin",
+];
 
 fn decode_checkpoint(
     path: &Path,
@@ -555,28 +597,36 @@ fn decode_checkpoint(
     ))
 }
 
-/// Loads the latest good checkpoint, falling back to the previous one (and
-/// saying so on stderr) when the latest is damaged.
+/// Loads the newest good checkpoint (checkpoint.bin, else one left by an
+/// interrupted rotation, else checkpoint.prev.bin), saying on stderr when it
+/// falls back past a damaged one.
 fn load_checkpoint(
     dir: &Path,
     spec: &CellSpec,
     resolved: &str,
     sampler: &mut dyn ShearSampler,
 ) -> Result<(CellRun, Bookkeeping), RunError> {
-    let cur = dir.join("checkpoint.bin");
-    match decode_checkpoint(&cur, spec, resolved, sampler) {
-        Ok(r) => Ok(r),
-        Err(e) => {
-            let prev = dir.join("checkpoint.prev.bin");
-            if prev.exists() {
-                eprintln!(
-                    "warning: {e}\nwarning: falling back to the previous checkpoint {}",
-                    prev.display()
-                );
-                decode_checkpoint(&prev, spec, resolved, sampler)
-            } else {
-                Err(e)
+    let mut last_err = None;
+    for f in CHECKPOINT_FILES {
+        let p = dir.join(f);
+        if !p.exists() {
+            continue;
+        }
+        match decode_checkpoint(&p, spec, resolved, sampler) {
+            Ok(r) => {
+                if let Some(e) = &last_err {
+                    eprintln!(
+                        "warning: {e}\nwarning: resuming from the previous good checkpoint {}",
+                        p.display()
+                    );
+                }
+                return Ok(r);
             }
+            Err(e @ RunError::Other(_)) => return Err(e),
+            Err(e) => last_err = Some(e),
         }
     }
+    Err(last_err.unwrap_or_else(|| {
+        RunError::Other(format!("{}: no checkpoint to resume from", dir.display()))
+    }))
 }

@@ -10,10 +10,25 @@ use granum_cg::{CgContact, CgParticle, ContactKind};
 use granum_dem::{ContactPartner, Kind, Simulation};
 
 /// Reusable buffers for one sample (no allocation once warmed up).
+///
+/// Particles are listed in id order and contacts in the order of their
+/// (particle id, partner id) keys, whatever the engine's internal (spatially
+/// sorted) order is: the coarse-grained sums are then bit-identical between
+/// a run and the same run resumed from a checkpoint.
 #[derive(Debug, Default, Clone)]
 pub struct SampleBuffers {
     pub particles: Vec<CgParticle>,
     pub contacts: Vec<CgContact>,
+    keys: Vec<(u64, u32)>,
+    scratch_p: Vec<CgParticle>,
+    scratch_c: Vec<CgContact>,
+}
+
+fn reorder<T: Copy>(v: &mut Vec<T>, keys: &mut [(u64, u32)], scratch: &mut Vec<T>) {
+    keys.sort_unstable();
+    scratch.clear();
+    scratch.extend(keys.iter().map(|&(_, k)| v[k as usize]));
+    std::mem::swap(v, scratch);
 }
 
 impl SampleBuffers {
@@ -22,8 +37,11 @@ impl SampleBuffers {
         let p = sim.particles();
         self.particles.clear();
         self.contacts.clear();
+        self.keys.clear();
         for k in 0..p.len() {
             if p.kind[k] == Kind::Free {
+                self.keys
+                    .push((p.id[k] as u64, self.particles.len() as u32));
                 self.particles.push(CgParticle {
                     pos: p.pos[k].to_array(),
                     vel: p.vel[k].to_array(),
@@ -32,13 +50,24 @@ impl SampleBuffers {
                 });
             }
         }
+        reorder(&mut self.particles, &mut self.keys, &mut self.scratch_p);
+        self.keys.clear();
+        let keys = &mut self.keys;
+        let contacts = &mut self.contacts;
         sim.for_each_contact(|c| {
+            let key = match c.partner {
+                ContactPartner::Particle(i) => ((p.id[c.p] as u64) << 32) | p.id[i] as u64,
+                ContactPartner::Wall(w) => {
+                    ((p.id[c.p] as u64) << 32) | (u32::MAX - w as u32) as u64
+                }
+            };
+            let before = contacts.len();
             let p_free = p.kind[c.p] == Kind::Free;
             match c.partner {
                 ContactPartner::Particle(i) => {
                     let i_free = p.kind[i] == Kind::Free;
                     if p_free && i_free {
-                        self.contacts.push(CgContact {
+                        contacts.push(CgContact {
                             force_on_p: c.force_on_p.to_array(),
                             couple_on_p: c.couple_on_p.to_array(),
                             x_p: p.pos[c.p].to_array(),
@@ -49,7 +78,7 @@ impl SampleBuffers {
                         });
                     } else if p_free {
                         let x = p.pos[c.p];
-                        self.contacts.push(CgContact {
+                        contacts.push(CgContact {
                             force_on_p: c.force_on_p.to_array(),
                             couple_on_p: c.couple_on_p.to_array(),
                             x_p: x.to_array(),
@@ -65,7 +94,7 @@ impl SampleBuffers {
                         // sides of the periodic boundary).
                         let x = p.pos[i];
                         let beta = -(p.radius[i] - 0.5 * c.delta) * c.normal;
-                        self.contacts.push(CgContact {
+                        contacts.push(CgContact {
                             force_on_p: (-c.force_on_p).to_array(),
                             couple_on_p: (-c.couple_on_p).to_array(),
                             x_p: x.to_array(),
@@ -78,7 +107,7 @@ impl SampleBuffers {
                 }
                 ContactPartner::Wall(_) => {
                     let x = p.pos[c.p];
-                    self.contacts.push(CgContact {
+                    contacts.push(CgContact {
                         force_on_p: c.force_on_p.to_array(),
                         couple_on_p: c.couple_on_p.to_array(),
                         x_p: x.to_array(),
@@ -89,6 +118,10 @@ impl SampleBuffers {
                     });
                 }
             }
+            if contacts.len() > before {
+                keys.push((key, before as u32));
+            }
         });
+        reorder(&mut self.contacts, &mut self.keys, &mut self.scratch_c);
     }
 }

@@ -41,7 +41,7 @@ pub fn run(
             let dir = out.unwrap_or_else(|| PathBuf::from(format!("run-{}", s.name)));
             // an existing run directory is continued with its own scenario
             let own = dir.join("scenario.toml");
-            if own.exists() && dir.join("checkpoint.bin").exists() {
+            if own.exists() && granum_study::run::has_checkpoint(&dir) {
                 eprintln!("continuing the run in {}", dir.display());
                 let s = Scenario::from_file(&own).map_err(|e| anyhow::anyhow!("{e}"))?;
                 (dir, s)
