@@ -72,7 +72,15 @@ pub fn synthetic_snapshot(
         .collect();
     let contacts = (0..n_contacts)
         .map(|_| {
-            let p = &parts[(rng.next_u64() % n_particles.max(1) as u64) as usize];
+            let x_p = if parts.is_empty() {
+                [
+                    rng.range(-15.0, 15.0),
+                    rng.range(0.0, 20.0),
+                    rng.range(0.0, 26.0),
+                ]
+            } else {
+                parts[(rng.next_u64() % parts.len() as u64) as usize].pos
+            };
             let n = rng.unit_vector();
             let boundary = rng.uniform() < 0.1;
             let len = if boundary { 0.495 } else { 0.99 };
@@ -90,12 +98,12 @@ pub fn synthetic_snapshot(
                     rng.range(-0.1, 0.1),
                     rng.range(-0.1, 0.1),
                 ],
-                x_p: p.pos,
+                x_p,
                 branch,
                 contact_point: [
-                    p.pos[0] - half * n[0],
-                    p.pos[1] - half * n[1],
-                    p.pos[2] - half * n[2],
+                    x_p[0] - half * n[0],
+                    x_p[1] - half * n[1],
+                    x_p[2] - half * n[2],
                 ],
                 normal: n,
                 kind: if boundary {

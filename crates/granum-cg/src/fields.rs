@@ -18,8 +18,8 @@
 //! | `momentum_gradient` | `[i][k]` = ⟨∂_k j_i⟩ |
 //! | `velocity_gradient` | `[i][k]` = ∂_k V_i = (⟨∂_k j_i⟩ − V_i ⟨∂_k ρ⟩)/⟨ρ⟩ (0 where ⟨ρ⟩ = 0) |
 //! | `dvy_dx` | ∂_x V_y (the study's shear rate) |
-//! | `skew_stress` | σ_[ij] = ½(σ^c_ij − σ^c_ji) (σ^k is symmetric) |
-//! | `k2` | K2 = σ_[xy]² + σ_[yz]² + σ_[xz]² |
+//! | `skew_stress` | σ_\[ij\] = ½(σ^c_ij − σ^c_ji) (σ^k is symmetric) |
+//! | `k2` | K2 = σ_\[xy\]² + σ_\[yz\]² + σ_\[xz\]² |
 //! | `sqrt_k2` | √K2 |
 //! | `sqrt_k2_over_p` | √K2/p (0 where p = 0) |
 //! | `boundary_force_density` | b = ⟨Σ_boundary F φ(r; c)⟩ |

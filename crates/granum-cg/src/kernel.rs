@@ -2,7 +2,9 @@
 //! (physics.md §4.1–§4.3).
 //!
 //! A kernel is a radial profile f(r²) with compact support r ≤ c (the cut-off
-//! is inclusive: φ = 0 only if r² > c²), normalised over the d resolved
+//! is inclusive: φ = 0 only if r > c, tested with the relative tolerance
+//! [`CUTOFF_TOLERANCE`] so that grid points exactly on the cut-off count
+//! whatever the rounding of their coordinates), normalised over the d resolved
 //! directions:
 //!
 //! φ(r; x_α) = A_d f(|r − x_α|²),  A_d ∫_{|u| ≤ c} f(|u|²) d^d u = 1.
@@ -10,6 +12,11 @@
 //! Its gradient with respect to the field point is ∂φ/∂r_k = A_d g(r²) (r − x_α)_k
 //! with g = 2 f′ ([`Kernel::profile_grad`]). The line integral of a segment
 //! [A, B] is ψ(r) = ∫_0^1 φ(r − A − s(B − A)) ds ([`Kernel::line_weights`]).
+//!
+//! **Cell-based cut-off.** Only grid points within the support are visited:
+//! the index box of the support along each axis, and along the fastest grid
+//! axis the exact interval of each row (found analytically, ends checked with
+//! the exact test), so no work is spent outside the support.
 //!
 //! Two kernels are provided:
 //!
@@ -21,7 +28,8 @@
 //!
 //!   for w = 1, c = 3: A_1 = 0.4000223, A_2 = 0.1609429, A_3 = 0.0654095. Its
 //!   line integral is MercuryCG's closed form (see [`Gaussian`]), not a
-//!   quadrature. Point weights use separable per-axis factors
+//!   quadrature, with erf from the table-driven [`crate::special::ErfTable`]
+//!   (a few ulp). Point weights use separable per-axis factors
 //!   exp(−(x_i − x_α)²/(2w²)), computed once per particle and axis.
 //! - [`Lucy`]: f = (1 + 3ρ)(1 − ρ)³, ρ = r/c, with A_1 = 5/(4c),
 //!   A_2 = 5/(πc²), A_3 = 105/(16πc³). Its line integral is the exact
@@ -67,7 +75,7 @@
 //! ```
 
 use crate::grid::Grid;
-use crate::special::{ceil_fast, erf_diff, floor_fast, gauss_legendre8, ErfTable};
+use crate::special::{ceil_fast, erf_diff_len, floor_fast, gauss_legendre8, ErfTable};
 use crate::CgError;
 use std::f64::consts::PI;
 use std::fmt;
@@ -380,12 +388,24 @@ pub fn line_weights_generic<K: Kernel + ?Sized>(
 ///
 /// ψ = A_{d−1} / (2 [G(c + ℓ) − G(−c)]) · [erf(q_B/(√2 w)) − erf(q_A/(√2 w))] · e^{−t²/(2w²)},
 ///
-/// G(u) = u erf(u/(√2 w)) + √(2/π) w e^{−u²/(2w²)}, A_0 = 1. In XZ the prefactor
+/// G(u) = u erf(u/(√2 w)) + √(2/π) w e^{−u²/(2w²)}, A_0 = 1. With two resolved
+/// directions t is computed as the signed distance (B − r)·m̂ across the
+/// projected line (m̂ ⊥ n̂), which equals √(|B − r|² − q_B²) without its
+/// cancellation, and e^{−t²/(2w²)} follows each grid row by an exact
+/// multiplicative recurrence (two exponentials per row). There, when
+/// L = ℓ/(√2 w) ≤ 0.9 (always for the study: ℓ ≤ 1.11, w = 1), the erf
+/// difference is evaluated as its defining integral
+/// (2/√π) L Σ_k W_k e^{−(q_B s − τ_k L)²} with the 8-point Gauss–Legendre rule
+/// (error < 1e-15) by recurrences along and across rows (see `GlRows`):
+/// the same ψ to ≈ 1e-14 relative (tested against a composite quadrature),
+/// three times cheaper than two error functions, and more accurate than the
+/// erf difference where that cancels. In XZ the prefactor
 /// is C(ℓ) = A_1/(2[G(c + ℓ) − G(−c)]), e.g. C(1) = 0.2001613. ψ integrates to 1
 /// exactly over the resolved space (support: the slab −c ≤ u ≤ ℓ + c along n̂,
 /// |t| ≤ c across). If |n̂_proj| < 1e-10 (normal along the averaged direction)
 /// or ℓ = 0, ψ is the point kernel at the contact point. For ℓ < 0.01·√2 w the
-/// erf difference is integrated directly to avoid cancellation, and
+/// erf difference is integrated directly (with the exact width ℓ/(√2 w)) to
+/// avoid cancellation, and
 /// G(c + ℓ) − G(c) (G is even) is integrated by Gauss–Legendre for ℓ < 0.05 w.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Gaussian {
@@ -427,7 +447,8 @@ impl Gaussian {
 
     /// G(u) = u erf(u/(√2 w)) + √(2/π) w e^{−u²/(2w²)}.
     pub fn g_fn(&self, u: f64) -> f64 {
-        u * ErfTable::get().erf(u * self.s) + (2.0 / PI).sqrt() * self.w * (-u * u * self.inv2w2).exp()
+        u * ErfTable::get().erf(u * self.s)
+            + (2.0 / PI).sqrt() * self.w * (-u * u * self.inv2w2).exp()
     }
 
     /// G(c + ℓ) − G(−c), robust for small ℓ.
@@ -516,14 +537,13 @@ impl GaussLine {
         })
     }
 
-    /// erf(q_B/(√2 w)) − erf(q_A/(√2 w)).
+    /// erf(q_B/(√2 w)) − erf(q_A/(√2 w)), q_A = q_B − ℓ.
     #[inline(always)]
     fn erf_term(&self, g: &Gaussian, tab: &ErfTable, qb: f64) -> f64 {
-        let qa = qb - self.ell;
         if self.small {
-            erf_diff(qa * g.s, qb * g.s)
+            erf_diff_len(tab, qb * g.s, self.ell * g.s)
         } else {
-            tab.erf(qb * g.s) - tab.erf(qa * g.s)
+            tab.erf(qb * g.s) - tab.erf((qb - self.ell) * g.s)
         }
     }
 
@@ -632,6 +652,7 @@ impl Gaussian {
             qb - l.ell <= cc && qb >= -cc && tt * tt <= cc * cc
         };
         let last = nq.saturating_sub(1);
+        let mut gl = (l.ell * s <= 0.9).then(|| GlRows::new(self, l, step_q, hp * nhp, hq));
         for i in ilo..ihi {
             let dp = bp - (lo_p + (i as f64 + 0.5) * hp);
             let qb0 = dp * nhp + (bq - yq0) * nhq;
@@ -641,20 +662,140 @@ impl Gaussian {
             let Some((ja, jb)) = trimmed(a1.max(a2), b1.min(b2), last, |j| inside(dp, j)) else {
                 continue;
             };
+            let base = i * nq;
+            out.entries.reserve(jb - ja + 1);
+            if let Some(gl) = gl.as_mut() {
+                // Quadrature path: psi = pref2 e^{-s^2 |B - r|^2} sum_k A_k(j).
+                let dqa = bq - yq(ja);
+                let qba = dp * nhp + dqa * nhq;
+                let mut v = gl.anchor(i, ja, qba);
+                let mut gj = (-s * s * (dp * dp + dqa * dqa)).exp();
+                let mut rj = (s * s * (2.0 * dqa * hq - hq * hq)).exp();
+                for j in ja..=jb {
+                    let sum = ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
+                    let psi = gl.pref2 * gj * sum;
+                    out.entries.push(LineEntry {
+                        psi,
+                        idx: (base + j) as u32,
+                    });
+                    for (vk, rk) in v.iter_mut().zip(&gl.rho) {
+                        *vk *= rk;
+                    }
+                    gj *= rj;
+                    rj *= gl.q_dist;
+                }
+                continue;
+            }
             let tta = dp * mp + (bq - yq(ja)) * mq;
             let mut gj = (-(tta * s) * (tta * s)).exp();
             let mut rj = (2.0 * s * s * delta * tta - s * s * delta * delta).exp();
-            let base = i * nq;
-            out.entries.reserve(jb - ja + 1);
             for j in ja..=jb {
                 let dq = bq - yq(j);
                 let qb = dp * nhp + dq * nhq;
                 let psi = l.pref * l.erf_term(self, tab, qb) * gj;
-                out.entries.push(LineEntry { psi, idx: (base + j) as u32 });
+                out.entries.push(LineEntry {
+                    psi,
+                    idx: (base + j) as u32,
+                });
                 gj *= rj;
                 rj *= q_ratio;
             }
         }
+    }
+}
+
+/// Gauss–Legendre evaluation of the erf difference along grid rows (the fast
+/// path of [`Gaussian`]'s 2-D line integral, used when L = ℓ/(√2 w) ≤ 0.9).
+///
+/// With x = q_B s, L = ℓ s and the 8-point rule (nodes τ_k, weights W_k on
+/// [0, 1]), erf(x) − erf(x − L) = (2/√π) L Σ_k W_k e^{−(x − τ_k L)²} (error
+/// below 1e-15 for L ≤ 0.9), and
+/// e^{−(x − τ_k L)²} = e^{−x²} · e^{λ τ_k q_B} · e^{−τ_k² L²}, λ = 2 s² ℓ.
+/// Together with e^{−t²s²}, e^{−x²} e^{−t²s²} = e^{−s²|B − r|²}. Along a row
+/// q_B falls by a constant step, so A_k = W_k e^{λ τ_k q_B − τ_k² L²} is
+/// geometric (one multiplication per node and point); from row to row A_k at
+/// the row start follows from the previous row's by a constant factor and a
+/// tabulated power of the row ratio; e^{−s²|B − r|²} follows each row by the
+/// same exact two-term recurrence as the erf path.
+struct GlRows {
+    lam: f64,
+    l2: f64,
+    pref2: f64,
+    rho: [f64; 8],
+    sigma: [f64; 8],
+    /// rho^d for d = −GL_D..=GL_D.
+    pow: [[f64; 8]; 2 * GL_D + 1],
+    q_dist: f64,
+    /// The previous row's (row, start column, node values, chain length).
+    last: Option<(usize, usize, [f64; 8], usize)>,
+}
+
+const GL_D: usize = 6;
+/// Row anchors are recomputed from exponentials after this many recurrence
+/// steps, which bounds the rounding drift (≈ 1e-14 relative).
+const GL_CHAIN: usize = 6;
+
+fn gl01() -> ([f64; 8], [f64; 8]) {
+    use crate::special::{GL8_W, GL8_X};
+    let mut t = [0.0; 8];
+    let mut w = [0.0; 8];
+    for m in 0..4 {
+        t[2 * m] = 0.5 * (1.0 - GL8_X[m]);
+        t[2 * m + 1] = 0.5 * (1.0 + GL8_X[m]);
+        w[2 * m] = 0.5 * GL8_W[m];
+        w[2 * m + 1] = 0.5 * GL8_W[m];
+    }
+    (t, w)
+}
+
+impl GlRows {
+    /// `step_q`, `step_p`: decrease of q_B per step along a row and per row.
+    fn new(g: &Gaussian, l: &GaussLine, step_q: f64, step_p: f64, hq: f64) -> GlRows {
+        let s = g.s;
+        let lam = 2.0 * s * s * l.ell;
+        let big_l = l.ell * s;
+        let (t, _) = gl01();
+        let rho: [f64; 8] = std::array::from_fn(|k| (-lam * t[k] * step_q).exp());
+        let sigma: [f64; 8] = std::array::from_fn(|k| (-lam * t[k] * step_p).exp());
+        let mut pow = [[1.0; 8]; 2 * GL_D + 1];
+        for d in 1..=GL_D {
+            for k in 0..8 {
+                pow[GL_D + d][k] = pow[GL_D + d - 1][k] * rho[k];
+                pow[GL_D - d][k] = pow[GL_D - d + 1][k] / rho[k];
+            }
+        }
+        GlRows {
+            lam,
+            l2: big_l * big_l,
+            pref2: l.pref * (2.0 / PI.sqrt()) * big_l,
+            rho,
+            sigma,
+            pow,
+            q_dist: (-2.0 * s * s * hq * hq).exp(),
+            last: None,
+        }
+    }
+
+    /// Node values A_k at the start (i, ja) of a row, q_B = `qb` there.
+    #[inline]
+    fn anchor(&mut self, i: usize, ja: usize, qb: f64) -> [f64; 8] {
+        let (v, chain) = match self.last {
+            Some((ip, jp, a, n)) if ip + 1 == i && ja.abs_diff(jp) <= GL_D && n < GL_CHAIN => {
+                let p = &self.pow[GL_D + ja - jp.min(ja) - (jp - jp.min(ja))];
+                (std::array::from_fn(|k| a[k] * self.sigma[k] * p[k]), n + 1)
+            }
+            _ => {
+                let (t, w) = gl01();
+                (
+                    std::array::from_fn(|k| {
+                        w[k] * (self.lam * t[k] * qb - t[k] * t[k] * self.l2).exp()
+                    }),
+                    0,
+                )
+            }
+        };
+        self.last = Some((i, ja, v, chain));
+        v
     }
 }
 
@@ -704,7 +845,13 @@ impl Kernel for Gaussian {
         let h2 = grid.spacing()[2];
         let inv_h2 = if res2 { 1.0 / h2 } else { 0.0 };
         let inv_w2 = self.inv_w2;
-        let z = |j: usize| if res2 { lo2 + (j as f64 + 0.5) * h2 } else { 0.0 };
+        let z = |j: usize| {
+            if res2 {
+                lo2 + (j as f64 + 0.5) * h2
+            } else {
+                0.0
+            }
+        };
         let mut entries = std::mem::take(&mut out.entries);
         for i0 in r[0].0..r[0].1 {
             let d0 = grid.coord(0, i0) - x[0];
@@ -741,7 +888,11 @@ impl Kernel for Gaussian {
                     let d2 = z(j) - x[2];
                     let phi = f01 * fz;
                     let g = -phi * inv_w2;
-                    PointEntry { phi, grad: [g * d0, g * d1, g * d2], idx: (base + j) as u32 }
+                    PointEntry {
+                        phi,
+                        grad: [g * d0, g * d1, g * d2],
+                        idx: (base + j) as u32,
+                    }
                 }));
             }
         }

@@ -10,9 +10,17 @@
 //!    the torque density and the boundary couple density ([`sums`]);
 //! 3. a [`TimeAverager`] accumulates raw sums over a window in blocks
 //!    ([`average`]);
-//! 4. [`TimeAverager::fields`] forms V, σ^k, σ, p, ∇V, σ_[ij], K2, √K2/p and the
+//! 4. [`TimeAverager::fields`] forms V, σ^k, σ, p, ∇V, σ_\[ij\], K2, √K2/p and the
 //!    angular-momentum residual after averaging, with block standard errors
 //!    ([`fields`]).
+//!
+//! **Cost.** Per snapshot the work is one kernel evaluation per (particle,
+//! grid point within c) and one closed-form line integral — two error
+//! functions and a Gaussian — per (contact, grid point in its support); with
+//! the study's grid (h = 0.6, c = 3) that is ≈ 75 and ≈ 100 points per
+//! particle and contact. The sums run in fixed chunks on the rayon pool and
+//! are bit-identical for any thread count. [`bench::bench_reference`] times a
+//! synthetic snapshot of the reference size.
 //!
 //! ```
 //! use granum_cg::{CgContact, CgParticle, CoarseGrainer, ContactKind, Gaussian, Grid, Snapshot, TimeAverager};

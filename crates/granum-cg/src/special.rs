@@ -162,6 +162,25 @@ pub fn erf_diff(a: f64, b: f64) -> f64 {
     }
 }
 
+/// erf(x) − erf(x − len) for len ≥ 0, accurate also when `len` is tiny: for
+/// len < 0.01 the difference is integrated directly,
+/// (2/√π) len ∫_0^1 e^{−(x − τ len)²} dτ, with the exact width `len` (no
+/// cancellation in forming the end points).
+#[inline]
+pub fn erf_diff_len(tab: &ErfTable, x: f64, len: f64) -> f64 {
+    if len < 0.01 {
+        let two_over_sqrt_pi = 2.0 / std::f64::consts::PI.sqrt();
+        two_over_sqrt_pi
+            * len
+            * gauss_legendre8(0.0, 1.0, |t| {
+                let u = x - t * len;
+                (-u * u).exp()
+            })
+    } else {
+        tab.erf(x) - tab.erf(x - len)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

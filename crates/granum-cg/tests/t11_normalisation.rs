@@ -118,7 +118,7 @@ fn line_weights_agree_with_pointwise_value() {
         let r = grid.position(e.idx as usize);
         let v = g.line_value(2, &seg, r);
         assert!(
-            (e.psi - v).abs() <= 1e-14 * v.abs().max(1e-3),
+            (e.psi - v).abs() <= 1e-13 * v.abs() + 1e-18,
             "{} vs {}",
             e.psi,
             v
@@ -134,6 +134,132 @@ fn line_weights_agree_with_pointwise_value() {
                 "missed point {p}"
             );
         }
+    }
+}
+
+/// The row-wise evaluation (Gauss–Legendre with recurrences when ℓ/(√2 w) ≤ 0.9,
+/// the erf closed form otherwise) against the pointwise closed form, for random
+/// segments of all lengths and orientations, several widths and grids.
+#[test]
+fn row_evaluation_matches_closed_form_for_random_segments() {
+    let mut rng = granum_cg::bench::SplitMix64(99);
+    let mut lw = LineWeights::new();
+    let mut worst: f64 = 0.0;
+    let mut worst_rel: f64 = 0.0;
+    for &(w, nx, nz) in &[(1.0, 50, 50), (0.5, 60, 40), (1.7, 33, 71)] {
+        let g = Gaussian::new(w).unwrap();
+        let grid = Grid::new(
+            &XZ,
+            Domain {
+                lo: [-15.0, 0.0, 0.0],
+                hi: [15.0, 20.0, 30.0],
+            },
+            [nx, 1, nz],
+        )
+        .unwrap();
+        for _ in 0..300 {
+            let n = rng.unit_vector();
+            let len = rng.range(0.0, 1.3);
+            let b = [
+                rng.range(-16.0, 16.0),
+                rng.range(0.0, 20.0),
+                rng.range(-1.0, 31.0),
+            ];
+            let a = sub(b, scale(n, len));
+            let seg = Segment {
+                a: grid.project(a),
+                b: grid.project(b),
+                normal: grid.project(n),
+                contact_point: grid.project(sub(b, scale(n, 0.5 * len))),
+            };
+            g.line_weights(&grid, &seg, &mut lw);
+            let mut seen = vec![false; grid.n_points()];
+            let peak = lw.entries().iter().map(|e| e.psi).fold(0.0, f64::max);
+            for e in lw.entries() {
+                let v = g.line_value(2, &seg, grid.position(e.idx as usize));
+                assert!(v > 0.0);
+                // Relative to the segment's peak: where psi is small, the closed
+                // form's erf difference itself loses relative precision.
+                worst = worst.max((e.psi - v).abs() / peak);
+                if v > 1e-2 * peak {
+                    worst_rel = worst_rel.max((e.psi - v).abs() / v);
+                }
+                seen[e.idx as usize] = true;
+            }
+            for p in 0..grid.n_points() {
+                if !seen[p] {
+                    assert_eq!(g.line_value(2, &seg, grid.position(p)), 0.0);
+                }
+            }
+        }
+    }
+    // The closed form's erf difference loses relative precision where it is
+    // small (~2e-16 / |erf(q_B s) - erf(q_A s)|); against a composite-quadrature
+    // reference the row evaluation is the more accurate one
+    // (`row_evaluation_accuracy_against_quadrature`).
+    assert!(
+        worst < 5e-14 && worst_rel < 2e-12,
+        "worst {worst:e} (of peak), {worst_rel:e} (relative)"
+    );
+}
+
+/// psi from the grid path against the same formula with the erf difference
+/// integrated by 64 panels of 8-point Gauss–Legendre (near machine precision).
+#[test]
+fn row_evaluation_accuracy_against_quadrature() {
+    let mut rng = granum_cg::bench::SplitMix64(7);
+    let mut lw = LineWeights::new();
+    let grid = Grid::study_default();
+    for &w in &[1.0, 1.7, 0.5] {
+        let g = Gaussian::new(w).unwrap();
+        let s = 1.0 / (2f64.sqrt() * w);
+        let mut worst: f64 = 0.0;
+        for _ in 0..100 {
+            let n = rng.unit_vector();
+            let len = rng.range(0.0, 1.2);
+            let b = [
+                rng.range(-14.0, 14.0),
+                rng.range(0.0, 20.0),
+                rng.range(1.0, 29.0),
+            ];
+            let a = sub(b, scale(n, len));
+            let seg = Segment {
+                a: grid.project(a),
+                b: grid.project(b),
+                normal: grid.project(n),
+                contact_point: b,
+            };
+            g.line_weights(&grid, &seg, &mut lw);
+            let peak = lw.entries().iter().map(|e| e.psi).fold(0.0, f64::max);
+            let nxz = (n[0] * n[0] + n[2] * n[2]).sqrt();
+            let nh = [n[0] / nxz, n[2] / nxz];
+            let ell = (b[0] - a[0]) * nh[0] + (b[2] - a[2]) * nh[1];
+            for e in lw.entries() {
+                let r = grid.position(e.idx as usize);
+                let (dx, dz) = (b[0] - r[0], b[2] - r[2]);
+                let qb = dx * nh[0] + dz * nh[1];
+                let tt = -dx * nh[1] + dz * nh[0];
+                // erf(x) - erf(x - L) = L * int_0^1 (2/sqrt(pi)) e^{-(x - t L)^2} dt, exact width L.
+                let (x1, big_l) = (qb * s, ell * s);
+                let f: f64 = big_l
+                    * (0..64)
+                        .map(|p| {
+                            let (lo, hi) = (p as f64 / 64.0, (p + 1) as f64 / 64.0);
+                            granum_cg::special::gauss_legendre8(lo, hi, |t| {
+                                (-(x1 - t * big_l).powi(2)).exp()
+                            })
+                        })
+                        .sum::<f64>();
+                let exact = g.c_ell(ell)
+                    * (2.0 / std::f64::consts::PI.sqrt())
+                    * f
+                    * (-tt * tt * s * s).exp();
+                if exact > 1e-2 * peak {
+                    worst = worst.max((e.psi - exact).abs() / exact);
+                }
+            }
+        }
+        assert!(worst < 5e-14, "w = {w}: worst relative error {worst:e}");
     }
 }
 

@@ -534,6 +534,12 @@ impl Preset {
             Preset::Quick => (50.0, 5.0, WindowStart::Auto, MIN_BLOCKS),
             Preset::Paper => (100.0, 10.0, WindowStart::At(1000.0), 12),
         };
+        // grid spacing ≈ 0.6 d in every preset, as the paper's 50 × 50 on 30 × 30
+        let (nx, nz) = match self {
+            Preset::Smoke => (17, 17),
+            Preset::Quick => (33, 31),
+            Preset::Paper => (50, 50),
+        };
         Scenario {
             name: self.name().to_string(),
             seed: 1,
@@ -556,6 +562,8 @@ impl Preset {
                 sample_every,
                 window_start,
                 n_blocks,
+                nx,
+                nz,
                 ..CoarseGraining::default()
             },
         }

@@ -6,13 +6,56 @@ use granum_cg::Fields;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Writes every output of one set of fields into `dir`.
+/// Writes every output of one set of fields into `dir` (each file atomically).
 pub fn write_all(dir: &Path, fields: &Fields, meta_json: &str) -> Result<(), String> {
+    use granum_io::container::write_file_atomic;
+    use granum_io::npz::{npz_bytes, NpyArray};
+    use granum_io::vti::{vti_bytes, ImageGrid, VtiArray, VtiFormat};
+    let arrays = fields.arrays();
+    let npy: Vec<NpyArray> = arrays
+        .iter()
+        .map(|a| NpyArray {
+            name: &a.name,
+            shape: &a.shape,
+            data: a.data,
+        })
+        .collect();
+    let bytes = npz_bytes(&npy, Some(meta_json)).map_err(|e| e.to_string())?;
+    write_file_atomic(&dir.join("fields.npz"), |w| w.write_all(&bytes)).map_err(|e| e.to_string())?;
+
+    // ParaView image data: the grid's points in 3-D (y collapsed to one layer)
+    let g = &fields.grid;
+    let n = g.n();
+    let spec = g.spec();
+    let h = g.spacing();
+    let grid = ImageGrid {
+        dims: n,
+        origin: [
+            spec.domain.lo[0] + 0.5 * h[0],
+            if spec.resolved[1] { spec.domain.lo[1] + 0.5 * h[1] } else { 0.0 },
+            spec.domain.lo[2] + 0.5 * h[2],
+        ],
+        spacing: [h[0], if spec.resolved[1] { h[1] } else { 1.0 }, h[2]],
+    };
+    let se_names: Vec<String> = fields.fields.iter().map(|f| format!("{}_se", f.name)).collect();
+    let mut vti: Vec<VtiArray> = Vec::with_capacity(2 * fields.fields.len());
+    for (f, se) in fields.fields.iter().zip(&se_names) {
+        let components = f.n_components();
+        vti.push(VtiArray {
+            name: f.name,
+            components,
+            data: &f.values,
+        });
+        vti.push(VtiArray {
+            name: se,
+            components,
+            data: &f.std_error,
+        });
+    }
+    let bytes = vti_bytes(&grid, &vti, VtiFormat::RawAppended).map_err(|e| e.to_string())?;
+    write_file_atomic(&dir.join("fields.vti"), |w| w.write_all(&bytes)).map_err(|e| e.to_string())?;
+
     write_profiles_csv(&dir.join("profiles.csv"), fields).map_err(|e| e.to_string())?;
-    granum_io::container::write_file_atomic(&dir.join("fields_meta.json"), |w| {
-        w.write_all(meta_json.as_bytes())
-    })
-    .map_err(|e| e.to_string())?;
     Ok(())
 }
 
