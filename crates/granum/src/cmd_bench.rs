@@ -24,6 +24,20 @@ pub enum BenchCmd {
         #[arg(long, default_value_t = 4000)]
         settle: u64,
     },
+    /// Cost of on-the-fly coarse graining at the study's cadence (one sample
+    /// every `--every` steps) relative to the simulation, on the reference state.
+    Cg {
+        #[arg(long)]
+        lammps_data: PathBuf,
+        /// Steps between samples (the paper: 10 time units = 2011 steps).
+        #[arg(long, default_value_t = 2011)]
+        every: u64,
+        /// Samples to time.
+        #[arg(long, default_value_t = 3)]
+        samples: u64,
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
     /// The reference case of performance.md, read from a LAMMPS data file.
     Cell {
         /// LAMMPS write_data file (atom style sphere; type 2 = fixed wall).
@@ -73,6 +87,49 @@ pub fn bench(cmd: BenchCmd) -> Result<()> {
                     ratio.map(|x| format!(", x{x:.2} vs first")).unwrap_or_default()
                 );
             }
+            Ok(())
+        }
+        BenchCmd::Cg {
+            lammps_data,
+            every,
+            samples,
+            threads,
+        } => {
+            use granum_cg::{CoarseGrainer, Gaussian, Grid, Snapshot, TimeAverager};
+            let data = granum_io::lammps::LammpsData::read(&lammps_data)
+                .with_context(|| format!("reading {}", lammps_data.display()))?;
+            let mut sim = reference_simulation(&data, BenchModel::Full, threads, true)?;
+            let cg = CoarseGrainer::new(Gaussian::new(1.0)?, Grid::study_default());
+            let mut avg = TimeAverager::new(&cg, 0.0, 1e9, 8)?;
+            let mut buf = granum_study::samples::SampleBuffers::default();
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+            let (mut t_sim, mut t_cg) = (0.0, 0.0);
+            for _ in 0..samples {
+                let t0 = Instant::now();
+                sim.run(every)?;
+                t_sim += t0.elapsed().as_secs_f64();
+                let t1 = Instant::now();
+                pool.install(|| -> Result<()> {
+                    buf.fill(&sim);
+                    let snap = Snapshot {
+                        time: sim.time(),
+                        particles: &buf.particles,
+                        contacts: &buf.contacts,
+                    };
+                    avg.add_snapshot(&cg, &snap)?;
+                    Ok(())
+                })?;
+                t_cg += t1.elapsed().as_secs_f64();
+            }
+            println!(
+                "coarse graining on the fly: {:.1} ms per sample ({} particles, {} contacts, 50 x 50 XZ grid), \
+                 simulation {:.2} s per {every} steps: overhead {:.2}% ({threads} thread(s))",
+                1e3 * t_cg / samples as f64,
+                buf.particles.len(),
+                buf.contacts.len(),
+                t_sim / samples as f64,
+                100.0 * t_cg / t_sim
+            );
             Ok(())
         }
         BenchCmd::Cell {
