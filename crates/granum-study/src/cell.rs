@@ -298,14 +298,14 @@ impl CellRun {
                     }
                     self.sim.step()?;
                     self.last_steps += 1;
-                    if self.sim.step_count() % self.spec.check_every == 0 {
+                    if self.sim.step_count().is_multiple_of(self.spec.check_every) {
                         self.absorb_trapped()?;
                     }
                 }
                 Stage::Walls | Stage::Fill => {
                     self.sim.step()?;
                     self.last_steps += 1;
-                    if self.sim.step_count() % self.spec.check_every == 0
+                    if self.sim.step_count().is_multiple_of(self.spec.check_every)
                         && self.sim.time() >= self.spec.min_settle_time
                     {
                         let d = self.sim.diagnostics();

@@ -21,7 +21,8 @@ pub fn write_all(dir: &Path, fields: &Fields, meta_json: &str) -> Result<(), Str
         })
         .collect();
     let bytes = npz_bytes(&npy, Some(meta_json)).map_err(|e| e.to_string())?;
-    write_file_atomic(&dir.join("fields.npz"), |w| w.write_all(&bytes)).map_err(|e| e.to_string())?;
+    write_file_atomic(&dir.join("fields.npz"), |w| w.write_all(&bytes))
+        .map_err(|e| e.to_string())?;
 
     // ParaView image data: the grid's points in 3-D (y collapsed to one layer)
     let g = &fields.grid;
@@ -32,12 +33,20 @@ pub fn write_all(dir: &Path, fields: &Fields, meta_json: &str) -> Result<(), Str
         dims: n,
         origin: [
             spec.domain.lo[0] + 0.5 * h[0],
-            if spec.resolved[1] { spec.domain.lo[1] + 0.5 * h[1] } else { 0.0 },
+            if spec.resolved[1] {
+                spec.domain.lo[1] + 0.5 * h[1]
+            } else {
+                0.0
+            },
             spec.domain.lo[2] + 0.5 * h[2],
         ],
         spacing: [h[0], if spec.resolved[1] { h[1] } else { 1.0 }, h[2]],
     };
-    let se_names: Vec<String> = fields.fields.iter().map(|f| format!("{}_se", f.name)).collect();
+    let se_names: Vec<String> = fields
+        .fields
+        .iter()
+        .map(|f| format!("{}_se", f.name))
+        .collect();
     let mut vti: Vec<VtiArray> = Vec::with_capacity(2 * fields.fields.len());
     for (f, se) in fields.fields.iter().zip(&se_names) {
         let components = f.n_components();
@@ -53,7 +62,8 @@ pub fn write_all(dir: &Path, fields: &Fields, meta_json: &str) -> Result<(), Str
         });
     }
     let bytes = vti_bytes(&grid, &vti, VtiFormat::RawAppended).map_err(|e| e.to_string())?;
-    write_file_atomic(&dir.join("fields.vti"), |w| w.write_all(&bytes)).map_err(|e| e.to_string())?;
+    write_file_atomic(&dir.join("fields.vti"), |w| w.write_all(&bytes))
+        .map_err(|e| e.to_string())?;
 
     write_profiles_csv(&dir.join("profiles.csv"), fields).map_err(|e| e.to_string())?;
     Ok(())

@@ -1,5 +1,9 @@
 //! granum-study: the split-bottom shear cell, its analysis and the campaigns.
 
+// Errors carry the step, particle ids and positions a user needs; they are
+// built only when a run stops, so their size costs nothing in the hot path.
+#![allow(clippy::result_large_err)]
+
 pub mod analysis;
 pub mod campaign;
 pub mod cell;

@@ -102,7 +102,9 @@ pub fn bench(cmd: BenchCmd) -> Result<()> {
             let cg = CoarseGrainer::new(Gaussian::new(1.0)?, Grid::study_default());
             let mut avg = TimeAverager::new(&cg, 0.0, 1e9, 8)?;
             let mut buf = granum_study::samples::SampleBuffers::default();
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()?;
             let (mut t_sim, mut t_cg) = (0.0, 0.0);
             for _ in 0..samples {
                 let t0 = Instant::now();

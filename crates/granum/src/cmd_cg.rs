@@ -45,7 +45,7 @@ pub fn cg(a: CgArgs) -> Result<()> {
         s.nz = g[1];
     }
     if let Some(w) = &a.window {
-        if w.len() != 2 || !(w[0] <= w[1]) {
+        if w.len() != 2 || w[0].partial_cmp(&w[1]).is_none_or(|o| o.is_gt()) {
             bail!("--window needs T0 T1 with T0 <= T1");
         }
         s.window = (w[0], w[1]);

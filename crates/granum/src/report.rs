@@ -20,7 +20,7 @@ fn point_dir(out: &Path, name: &str) -> Option<PathBuf> {
 
 /// Writes the figures and reports into `out`; returns the path of report.html.
 pub fn write_report(out: &Path, preset: &str, plan: &Plan, rows: &[StudyRow]) -> Result<PathBuf> {
-    let mut rep = StudyReport::new(&format!("granum study, preset {preset}"));
+    let mut rep = StudyReport::new(format!("granum study, preset {preset}"));
     for r in rows {
         rep.points.push(StudyPoint {
             name: r.name.clone(),
