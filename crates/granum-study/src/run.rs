@@ -113,6 +113,12 @@ pub struct RunOptions<'a> {
     /// Test hook: return after this many checkpoints as if killed.
     pub stop_after_checkpoints: Option<u64>,
     pub progress: Option<&'a mut dyn FnMut(&ProgressInfo)>,
+    /// Stop (with a checkpoint) once this stage is complete.
+    pub until: Option<Stage>,
+    /// Start a new run directory from another run's stage file
+    /// (`stage_walls.bin`, `stage_fill.bin`) instead of from scratch; the
+    /// state is taken as it is, with this run's scenario (e.g. other μ).
+    pub from: Option<PathBuf>,
 }
 
 impl Default for RunOptions<'_> {
@@ -121,6 +127,8 @@ impl Default for RunOptions<'_> {
             threads: 1,
             stop_after_checkpoints: None,
             progress: None,
+            until: None,
+            from: None,
         }
     }
 }
@@ -129,7 +137,7 @@ impl Default for RunOptions<'_> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunOutcome {
     Finished(RunSummary),
-    /// Stopped by `stop_after_checkpoints`.
+    /// Stopped by `stop_after_checkpoints`, or after the stage of `until`.
     Interrupted,
 }
 
@@ -235,7 +243,19 @@ pub fn run_cell(
     } else {
         container::write_file_atomic(&scn_path, |w| w.write_all(resolved.as_bytes()))?;
         container::write_file_atomic(&ts_path, |w| w.write_all(TIMESERIES_HEADER.as_bytes()))?;
-        let run = CellRun::start(spec.clone())?;
+        let run = match &opts.from {
+            None => CellRun::start(spec.clone())?,
+            Some(f) => {
+                let (run, _) = decode_checkpoint(f, &spec, None, sampler)?;
+                eprintln!(
+                    "starting from {} (stage {}, {} particles)",
+                    f.display(),
+                    run.stage.name(),
+                    run.sim.particles().len()
+                );
+                run
+            }
+        };
         let book = Bookkeeping {
             timeseries_len: TIMESERIES_HEADER.len() as u64,
             wall_seconds: 0.0,
@@ -319,6 +339,9 @@ pub fn run_cell(
                     t_start,
                 )?;
                 checkpoints += 1;
+                if opts.until == Some(finished) {
+                    return Ok(RunOutcome::Interrupted);
+                }
             }
             Progress::Running => {
                 if now % ts_every == 0 {
@@ -553,10 +576,12 @@ const CHECKPOINT_FILES: [&str; 3] = [
     "checkpoint.prev.bin",
 ];
 
+/// Decodes a checkpoint; with `resolved` given, refuses one that belongs to
+/// another scenario.
 fn decode_checkpoint(
     path: &Path,
     spec: &CellSpec,
-    resolved: &str,
+    resolved: Option<&str>,
     sampler: &mut dyn ShearSampler,
 ) -> Result<(CellRun, Bookkeeping), RunError> {
     let bytes = container::read(path, CHECKPOINT_KIND, &[CHECKPOINT_VERSION])?;
@@ -566,7 +591,7 @@ fn decode_checkpoint(
     };
     let mut d = Decoder::new(&bytes);
     let saved = d.get_str().map_err(|e| st(e.into()))?;
-    if saved != resolved {
+    if resolved.is_some_and(|r| r != saved) {
         return Err(RunError::Other(format!(
             "{}: the checkpoint belongs to a different scenario than {}; \
              resume with the run's own scenario.toml or start a new directory",
@@ -612,7 +637,7 @@ fn load_checkpoint(
         if !p.exists() {
             continue;
         }
-        match decode_checkpoint(&p, spec, resolved, sampler) {
+        match decode_checkpoint(&p, spec, Some(resolved), sampler) {
             Ok(r) => {
                 if let Some(e) = &last_err {
                     eprintln!(

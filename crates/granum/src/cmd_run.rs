@@ -29,7 +29,18 @@ pub fn run(
     resume: Option<PathBuf>,
     threads: usize,
     mu: Option<Vec<f64>>,
+    until: Option<String>,
+    from: Option<PathBuf>,
 ) -> Result<()> {
+    let until = match until.as_deref() {
+        None => None,
+        Some(s) => match granum_study::cell::Stage::from_name(s) {
+            Some(st @ (granum_study::cell::Stage::Walls | granum_study::cell::Stage::Fill)) => {
+                Some(st)
+            }
+            _ => bail!("--until {s}: expected walls or fill (the shear stage ends the run anyway)"),
+        },
+    };
     let (dir, mut scn) = match resume {
         Some(dir) => {
             let f = dir.join("scenario.toml");
@@ -51,6 +62,9 @@ pub fn run(
         }
     };
     if let Some(m) = mu {
+        if m.len() != 3 {
+            bail!("--mu needs three values mu_s,mu_r,mu_t, got {}", m.len());
+        }
         scn.contact.mu_s = m[0];
         scn.contact.mu_r = m[1];
         scn.contact.mu_t = m[2];
@@ -60,12 +74,28 @@ pub fn run(
     let mut cb = |p: &granum_study::run::ProgressInfo| prog.show(p);
     let opts = RunOptions {
         threads,
-        stop_after_checkpoints: None,
         progress: Some(&mut cb),
+        until,
+        from,
+        ..Default::default()
     };
     let metrics = granum_study::point::run_point(&dir, &scn, opts)
         .with_context(|| format!("run in {}", dir.display()))?;
     prog.finish();
+    if !dir.join("run.json").exists() {
+        eprintln!(
+            "stopped after the {} stage; its state is {} (continue with `granum run --resume {}`, \
+             or start other runs from it with --from)",
+            until.map(|s| s.name()).unwrap_or("current"),
+            dir.join(format!(
+                "stage_{}.bin",
+                until.map(|s| s.name()).unwrap_or("fill")
+            ))
+            .display(),
+            dir.display()
+        );
+        return Ok(());
+    }
     let s = granum_study::run::read_summary(&dir)?;
     eprintln!(
         "done: {} free + {} fixed particles ({} taken out of the rough walls), bed height {:.2} d, {:.1} s wall time, {:.3e} particle-steps/s, digest {}",

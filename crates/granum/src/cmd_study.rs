@@ -46,8 +46,8 @@ pub fn run_point(dir: &Path, preset: &str, threads: usize) -> Result<()> {
     let mut cb = |p: &granum_study::run::ProgressInfo| prog.show(p);
     let opts = granum_study::run::RunOptions {
         threads,
-        stop_after_checkpoints: None,
         progress: Some(&mut cb),
+        ..Default::default()
     };
     let m = granum_study::point::run_point(dir, &scn, opts)
         .with_context(|| format!("point {}", dir.display()))?;

@@ -43,8 +43,14 @@ enum Cmd {
         #[arg(long, default_value_t = 1)]
         threads: usize,
         /// Friction coefficients overriding the scenario's (mu_s,mu_r,mu_t).
-        #[arg(long, value_delimiter = ',', num_args = 3)]
+        #[arg(long, value_delimiter = ',')]
         mu: Option<Vec<f64>>,
+        /// Stop after this stage (walls or fill), keeping its state file.
+        #[arg(long)]
+        until: Option<String>,
+        /// Start from another run's stage file (stage_walls.bin / stage_fill.bin).
+        #[arg(long, conflicts_with = "resume")]
+        from: Option<PathBuf>,
     },
     /// Print a built-in scenario as a commented TOML file.
     Preset {
@@ -136,7 +142,9 @@ fn main() -> ExitCode {
             resume,
             threads,
             mu,
-        } => cmd_run::run(scenario, preset, out, resume, threads, mu),
+            until,
+            from,
+        } => cmd_run::run(scenario, preset, out, resume, threads, mu, until, from),
         Cmd::Preset { name } => cmd_run::preset(&name),
         Cmd::Bench { what } => cmd_bench::bench(what),
         Cmd::Study {
