@@ -47,10 +47,14 @@ pub fn layered_packing(n: usize, seed: u64) -> (Particles, Domain) {
                     break 'outer;
                 }
                 let r = r_min + (r_max - r_min) * rng.next();
-                let jitter = 0.02 * (rng.next() - 0.5);
+                // alternate layers shifted by half a spacing, plus a small
+                // jitter: the columns cannot stand and the bed settles randomly
+                let shift = if iz % 2 == 1 { 0.5 * a } else { 0.0 };
+                let jx = 0.05 * (rng.next() - 0.5);
+                let jy = 0.05 * (rng.next() - 0.5);
                 let pos = DVec3::new(
-                    (ix as f64 + 0.5) * a + jitter,
-                    (iy as f64 + 0.5) * a - jitter,
+                    (ix as f64 + 0.5) * a + shift + jx,
+                    (iy as f64 + 0.5) * a + shift + jy,
                     (iz as f64 + 1.0) * a,
                 );
                 p.add_sphere(pos, r, density, 0, Kind::Free);
