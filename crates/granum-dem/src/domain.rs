@@ -70,6 +70,11 @@ pub struct MinImage {
 }
 
 impl MinImage {
+    /// (period lengths, half periods); half is infinite on open axes.
+    pub(crate) fn parts(&self) -> (DVec3, DVec3) {
+        (self.len, self.half)
+    }
+
     /// Shifts `d` by a period where it exceeds half a period.
     #[inline(always)]
     pub fn apply(&self, mut d: DVec3) -> DVec3 {

@@ -2,8 +2,11 @@
 //!
 //! Pairs are listed when their surface gap is below the skin,
 //! `|x_a − x_b| < R_a + R_b + skin` (minimum image on periodic axes), so the
-//! test is polydisperse-safe. The list stays valid until some particle has
-//! moved more than half the skin since the last build. Cells are at least
+//! test is polydisperse-safe. The list stays valid as long as no two
+//! particles together have moved the skin since the last build: the
+//! simulation rebuilds when the two largest displacements add up to the skin
+//! ([`NeighborList::needs_rebuild`] is the simpler, stricter test "some
+//! particle moved half the skin"). Cells are at least
 //! `2 R_max + skin` wide; on periodic axes the cell count divides the period,
 //! on open axes the grid covers the particles' bounding box. Pairs of two
 //! fixed particles are never listed.
@@ -125,6 +128,98 @@ impl CellGrid {
     }
 }
 
+/// What the pair search of one build needs.
+struct Cells<'a> {
+    grid: &'a CellGrid,
+    start: &'a [u32],
+    members: &'a [u32],
+    in_cell_order: bool,
+    pos: &'a [DVec3],
+    radius: &'a [f64],
+    kind: &'a [Kind],
+    id: &'a [u32],
+    img: crate::domain::MinImage,
+    skin: f64,
+}
+
+impl Cells<'_> {
+    /// Appends the pairs of cells `c0..c1` (linear index, x fastest) to `out`,
+    /// in the order of the cell loop: cell, neighbour cell (offsets −1, 0, +1
+    /// per axis, z outermost), particle of the cell, particle of the neighbour.
+    fn pairs(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
+        const TMP: usize = 256;
+        let mut tmp = [[0u32; 2]; TMP];
+        let (grid, start, members) = (self.grid, self.start, self.members);
+        let (pos, radius, kind, id) = (self.pos, self.radius, self.kind, self.id);
+        let (img, skin) = (self.img, self.skin);
+        for c in c0..c1 {
+            let own = &members[start[c] as usize..start[c + 1] as usize];
+            if own.is_empty() {
+                continue;
+            }
+            let cx = c % grid.n[0];
+            let cy = (c / grid.n[0]) % grid.n[1];
+            let cz = c / (grid.n[0] * grid.n[1]);
+            let (nz, mz) = grid.axis_neighbours(2, cz);
+            let (ny, my) = grid.axis_neighbours(1, cy);
+            let (nx, mx) = grid.axis_neighbours(0, cx);
+            for &oz in &nz[..mz] {
+                for &oy in &ny[..my] {
+                    for &ox in &nx[..mx] {
+                        let d = grid.index([ox, oy, oz]);
+                        if self.in_cell_order && d < c {
+                            continue;
+                        }
+                        let other = &members[start[d] as usize..start[d + 1] as usize];
+                        if own.len() * other.len() > TMP {
+                            for &a in own {
+                                let a = a as usize;
+                                let xa = pos[a];
+                                let ra = radius[a];
+                                let fa = kind[a] == Kind::Fixed;
+                                for &b in other {
+                                    let b = b as usize;
+                                    if b <= a || (fa && kind[b] == Kind::Fixed) {
+                                        continue;
+                                    }
+                                    let cut = ra + radius[b] + skin;
+                                    let dx = img.apply(xa - pos[b]);
+                                    if dx.length_squared() < cut * cut {
+                                        let (pp, ii) = if id[a] < id[b] { (a, b) } else { (b, a) };
+                                        out.push([pp as u32, ii as u32]);
+                                    }
+                                }
+                            }
+                            continue;
+                        }
+                        // the same tests without data-dependent branches: every
+                        // candidate is written, the count advances on a hit
+                        let mut len = 0;
+                        for &a in own {
+                            let a = a as usize;
+                            let xa = pos[a];
+                            let ra = radius[a];
+                            let fa = kind[a] == Kind::Fixed;
+                            for &b in other {
+                                let b = b as usize;
+                                let cut = ra + radius[b] + skin;
+                                let dx = img.apply(xa - pos[b]);
+                                let hit = (b > a)
+                                    & !(fa & (kind[b] == Kind::Fixed))
+                                    & (dx.length_squared() < cut * cut);
+                                let (pp, ii) = if id[a] < id[b] { (a, b) } else { (b, a) };
+                                tmp[len] = [pp as u32, ii as u32];
+                                len += hit as usize;
+                            }
+                        }
+                        out.extend_from_slice(&tmp[..len]);
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// A Verlet list of candidate pairs, `p` having the lower particle id.
 #[derive(Debug, Clone, Default)]
 pub struct NeighborList {
@@ -135,8 +230,10 @@ pub struct NeighborList {
     x_ref: Vec<DVec3>,
     /// Number of builds so far.
     pub builds: u64,
-    /// Cell order of the particles at the last build (new index -> old index).
-    cell_order: Vec<usize>,
+    /// Per-slab output of the parallel build, kept between builds (worker
+    /// threads then reuse their buffers instead of growing their allocators'
+    /// pools at every build).
+    slabs: Vec<Vec<[u32; 2]>>,
 }
 
 impl NeighborList {
@@ -163,26 +260,48 @@ impl NeighborList {
     /// Permutation that orders particles by cell (new index -> old index).
     pub fn cell_order(p: &Particles, domain: &Domain, skin: f64) -> Vec<usize> {
         let grid = CellGrid::new(&p.pos, domain, 2.0 * p.max_radius() + skin);
-        let mut keyed: Vec<(usize, usize)> = p
+        // counting sort by cell; within a cell by index (the order of sorting
+        // (cell, index) pairs)
+        let cell_of: Vec<u32> = p
             .pos
             .iter()
-            .enumerate()
-            .map(|(k, x)| (grid.index(grid.coords(*x)), k))
+            .map(|x| grid.index(grid.coords(*x)) as u32)
             .collect();
-        keyed.sort_unstable();
-        keyed.into_iter().map(|(_, k)| k).collect()
+        let mut start = vec![0usize; grid.len() + 1];
+        for &c in &cell_of {
+            start[c as usize + 1] += 1;
+        }
+        for c in 0..grid.len() {
+            start[c + 1] += start[c];
+        }
+        let mut order = vec![0usize; cell_of.len()];
+        for (k, &c) in cell_of.iter().enumerate() {
+            order[start[c as usize]] = k;
+            start[c as usize] += 1;
+        }
+        order
     }
 
     /// Rebuilds the candidate pair list from scratch.
     pub fn build(&mut self, p: &Particles, domain: &Domain) {
+        self.build_par(p, domain, None);
+    }
+
+    /// [`Self::build`], over slabs of cells in parallel in `pool`; the list is
+    /// the same, in the same order.
+    pub fn build_par(&mut self, p: &Particles, domain: &Domain, pool: Option<&rayon::ThreadPool>) {
         let n = p.len();
         let grid = CellGrid::new(&p.pos, domain, 2.0 * p.max_radius() + self.skin);
         let ncell = grid.len();
         // counting sort of particles into cells
-        let cell_of: Vec<usize> = p.pos.iter().map(|x| grid.index(grid.coords(*x))).collect();
+        let cell_of: Vec<u32> = p
+            .pos
+            .iter()
+            .map(|x| grid.index(grid.coords(*x)) as u32)
+            .collect();
         let mut start = vec![0u32; ncell + 1];
         for &c in &cell_of {
-            start[c + 1] += 1;
+            start[c as usize + 1] += 1;
         }
         for c in 0..ncell {
             start[c + 1] += start[c];
@@ -190,59 +309,61 @@ impl NeighborList {
         let mut fill = start.clone();
         let mut members = vec![0u32; n];
         for (k, &c) in cell_of.iter().enumerate() {
-            members[fill[c] as usize] = k as u32;
-            fill[c] += 1;
+            members[fill[c as usize] as usize] = k as u32;
+            fill[c as usize] += 1;
         }
-        self.cell_order.clear();
-        self.cell_order.extend(members.iter().map(|&m| m as usize));
-
-        let img = domain.image();
+        drop(fill);
+        // Particles stored in cell order (spatial sorting): a cell before c
+        // holds only lower indices, so it contributes no pair (b > a) to c and
+        // is skipped; the pairs and their order are the same as without the skip.
+        let in_cell_order = cell_of.windows(2).all(|w| w[0] <= w[1]);
+        drop(cell_of);
+        let cells = Cells {
+            grid: &grid,
+            start: &start,
+            members: &members,
+            in_cell_order,
+            pos: &p.pos[..n],
+            radius: &p.radius[..n],
+            kind: &p.kind[..n],
+            id: &p.id[..n],
+            img: domain.image(),
+            skin: self.skin,
+        };
         self.pairs.clear();
-        let skin = self.skin;
-        for cz in 0..grid.n[2] {
-            let (nz, mz) = grid.axis_neighbours(2, cz);
-            for cy in 0..grid.n[1] {
-                let (ny, my) = grid.axis_neighbours(1, cy);
-                for cx in 0..grid.n[0] {
-                    let (nx, mx) = grid.axis_neighbours(0, cx);
-                    let c = grid.index([cx, cy, cz]);
-                    let own = &members[start[c] as usize..start[c + 1] as usize];
-                    if own.is_empty() {
-                        continue;
-                    }
-                    for &oz in &nz[..mz] {
-                        for &oy in &ny[..my] {
-                            for &ox in &nx[..mx] {
-                                let d = grid.index([ox, oy, oz]);
-                                let other = &members[start[d] as usize..start[d + 1] as usize];
-                                for &a in own {
-                                    let a = a as usize;
-                                    let xa = p.pos[a];
-                                    let ra = p.radius[a];
-                                    let fa = p.kind[a] == Kind::Fixed;
-                                    for &b in other {
-                                        let b = b as usize;
-                                        if b <= a || (fa && p.kind[b] == Kind::Fixed) {
-                                            continue;
-                                        }
-                                        let cut = ra + p.radius[b] + skin;
-                                        let dx = img.apply(xa - p.pos[b]);
-                                        if dx.length_squared() < cut * cut {
-                                            let (pp, ii) =
-                                                if p.id[a] < p.id[b] { (a, b) } else { (b, a) };
-                                            self.pairs.push([pp as u32, ii as u32]);
-                                        }
-                                    }
-                                }
-                            }
-                        }
-                    }
-                }
+        let slabs = if pool.is_some() { 16 } else { 1 };
+        if let (Some(pool), true) = (pool, slabs > 1 && ncell >= 2 * slabs) {
+            use rayon::prelude::*;
+            self.slabs.resize_with(slabs, Vec::new);
+            pool.install(|| {
+                self.slabs.par_iter_mut().enumerate().for_each(|(s, v)| {
+                    v.clear();
+                    cells.pairs(ncell * s / slabs, ncell * (s + 1) / slabs, v);
+                })
+            });
+            self.pairs
+                .reserve_exact(self.slabs.iter().map(|v| v.len()).sum());
+            for v in &self.slabs {
+                self.pairs.extend_from_slice(v);
             }
+        } else {
+            cells.pairs(0, ncell, &mut self.pairs);
         }
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&p.pos);
         self.builds += 1;
+    }
+
+    /// Heap bytes held between builds.
+    pub fn memory_bytes(&self) -> usize {
+        self.pairs.capacity() * 8
+            + self.x_ref.capacity() * std::mem::size_of::<DVec3>()
+            + self.slabs.iter().map(|v| v.capacity() * 8).sum::<usize>()
+    }
+
+    /// Positions at the last build (empty before the first).
+    pub(crate) fn reference_positions(&self) -> &[DVec3] {
+        &self.x_ref
     }
 
     /// Forgets the reference positions, forcing a rebuild at the next check.

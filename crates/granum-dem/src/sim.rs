@@ -16,10 +16,23 @@
 //! particle in the order of the partner ids (walls after pairs, gravity
 //! last), so the result is bit-identical for any thread count and any
 //! spatial ordering of the particles.
+//!
+//! How a step runs (docs/performance-log.md has the measurements):
+//! - kick and drift, with the list's displacement test, in particle chunks;
+//! - if needed, the list rebuild (spatial sort, cell search, slots sorted by
+//!   P, springs carried over by id);
+//! - the pair kernel over slot chunks: a distance pass that compacts the
+//!   touching pairs, then the law on 4 pairs at a time in SIMD lanes
+//!   (`law/lanes.rs`, the same operations as the scalar law, so the same
+//!   bits), writing springs and the gather inputs;
+//! - the gather per particle chunk, fused with walls, gravity, the closing
+//!   kick and the finiteness test. The NaN and overlap checks only raise
+//!   flags on the way; the full check runs only when one is raised.
 
 use crate::diagnostics::{self, StepLimit};
 use crate::domain::Domain;
 use crate::error::DemError;
+use crate::law::lanes::W;
 use crate::law::{self, ContactKinematics, History};
 use crate::neighbor::NeighborList;
 use crate::particles::{Kind, Particles};
@@ -36,7 +49,9 @@ pub struct SimConfig {
     pub dt: f64,
     pub gravity: DVec3,
     pub domain: Domain,
-    /// Verlet skin (absolute length).
+    /// Verlet skin (absolute length). Results do not depend on it (the list
+    /// is complete either way); it trades list size (memory, distance tests)
+    /// against rebuilds. Default 0.1 (about 0.1 d in the study's units).
     pub skin: f64,
     /// Worker threads (1 = serial).
     pub threads: usize,
@@ -51,6 +66,11 @@ pub struct SimConfig {
     /// caught by prescribed wall motion can be squeezed deeply without any
     /// numerical blow-up, so this limit is usually looser.
     pub max_overlap_fraction_fixed: f64,
+    /// Evaluate touching particle pairs several at a time in SIMD lanes
+    /// ([`crate::law`]'s lane kernel, used when all species pairs share one
+    /// parameter set). Bit-identical to the one-pair-at-a-time kernel; off is
+    /// for testing that.
+    pub simd: bool,
 }
 
 impl SimConfig {
@@ -59,33 +79,29 @@ impl SimConfig {
             dt,
             gravity: DVec3::ZERO,
             domain,
-            skin: 0.2,
+            skin: 0.1,
             threads: 1,
             spatial_sort: true,
             allow_unstable_dt: false,
             max_overlap_fraction: 0.5,
             max_overlap_fraction_fixed: 0.5,
+            simd: true,
         }
     }
 }
 
-/// Per-pair data: indices, springs and the outputs of the last evaluation.
+/// What the gather needs from one candidate pair: the force on P and the
+/// torques on P and I of the last evaluation; all zero while the pair does
+/// not touch, so that the gather can add every listed pair without a branch
+/// (adding +0.0 leaves a sum that starts at +0.0 unchanged, bit for bit).
 #[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct PairSlot {
-    pub p: u32,
-    pub i: u32,
-    pub touching: bool,
-    pub hist: History,
+pub(crate) struct PairOut {
     /// Force on P.
     pub f: DVec3,
     /// Torque on P.
     pub tp: DVec3,
     /// Torque on I.
     pub ti: DVec3,
-    /// Couple on P (rolling + torsion).
-    pub couple: DVec3,
-    /// Overlap of the last evaluation.
-    pub delta: f64,
 }
 
 /// Per particle-wall data.
@@ -135,18 +151,42 @@ pub struct ContactView {
 }
 
 /// A DEM simulation of spheres.
+///
+/// Contact storage is a struct of arrays over the candidate pairs of the
+/// Verlet list, one slot per pair: the pair (P, I), the springs and a touching
+/// flag (read and written by the pair kernel), the gather inputs (`PairOut`)
+/// and the couple (written only, for [`ContactView`]). Slots are sorted by
+/// the index of P, then by the id of I, so the pairs where a particle is P are
+/// one contiguous run, already in the order of the gather; `view` keeps the
+/// order in which the list was built, which is the order of
+/// [`Simulation::for_each_contact`].
 pub struct Simulation {
     cfg: SimConfig,
     particles: Particles,
     species: SpeciesTable,
+    /// The parameters of every species pair when they are all the same (hoisted
+    /// out of the pair kernel).
+    uniform: Option<crate::species::ContactParams>,
     walls: Vec<FlatWall>,
+    /// Which pair kernel runs (lanes need `uniform`).
+    kernel: KernelKind,
     nlist: NeighborList,
-    slots: Vec<PairSlot>,
+    /// (P, I) per slot.
+    pairs: Vec<[u32; 2]>,
+    /// Slot of the t-th pair in list (build) order.
+    view: Vec<u32>,
+    touching: Vec<bool>,
+    hist: Vec<History>,
+    out: Vec<PairOut>,
+    couple: Vec<DVec3>,
     wall_slots: Vec<WallSlot>,
-    /// CSR gather lists: for particle k, entries `gather[gather_start[k]..gather_start[k+1]]`,
-    /// each `slot * 2 + role` (role 0 = P, 1 = I), sorted by partner id.
-    gather_start: Vec<u32>,
-    gather: Vec<u32>,
+    /// The gather of particle k adds, in the order of the partner ids (P has
+    /// the lower id): the slots where k is I, `i_list[i_start[k]..i_start[k + 1]]`
+    /// (sorted by the id of P), then the slots where k is P,
+    /// `p_start[k]..p_start[k + 1]`.
+    p_start: Vec<u32>,
+    i_start: Vec<u32>,
+    i_list: Vec<u32>,
     time: f64,
     step: u64,
     forces_ready: bool,
@@ -158,17 +198,85 @@ pub struct Simulation {
 /// Wall-clock seconds spent per phase since the simulation was created.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Timings {
-    /// Pair forces, wall contacts and the per-particle gather.
+    /// Pair forces, wall contacts, the per-particle gather and the closing
+    /// half kick (fused with the gather).
     pub forces: f64,
     /// Verlet-list rebuilds (including spatial sorting and spring carry-over).
     pub neighbor: f64,
-    /// Kicks and drifts.
+    /// The opening half kick and drift (with the displacement test of the list).
     pub integrate: f64,
-    /// NaN and overlap checks.
+    /// NaN and overlap checks (flags raised by the force pass; the full scan
+    /// runs only when one is raised).
     pub checks: f64,
 }
 
-const CHUNK: usize = 1024;
+/// Slots per parallel work item of the pair kernel.
+const PAIR_CHUNK: usize = 2048;
+/// Particles per parallel work item of the integration and the gather.
+const PARTICLE_CHUNK: usize = 1024;
+
+/// A raw pointer to a slice that parallel work items write in disjoint ranges.
+#[derive(Clone, Copy)]
+struct Shared<T>(*mut T, usize);
+unsafe impl<T: Send> Send for Shared<T> {}
+unsafe impl<T: Send> Sync for Shared<T> {}
+impl<T> Shared<T> {
+    fn new(v: &mut [T]) -> Self {
+        Shared(v.as_mut_ptr(), v.len())
+    }
+    /// # Safety
+    /// Ranges used at the same time must be disjoint.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn range(&self, lo: usize, hi: usize) -> &mut [T] {
+        assert!(lo <= hi && hi <= self.1);
+        std::slice::from_raw_parts_mut(self.0.add(lo), hi - lo)
+    }
+    /// Element `i`, mutably.
+    /// # Safety
+    /// No other thread may access element `i` meanwhile.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn at(&self, i: usize) -> &mut T {
+        assert!(i < self.1);
+        &mut *self.0.add(i)
+    }
+}
+
+/// Chunk size for `n` items: at most `max`, and small enough that every
+/// thread gets several chunks (small systems are still split).
+fn chunk_len(n: usize, threads: usize, max: usize) -> usize {
+    if threads <= 1 {
+        max
+    } else {
+        (n / (4 * threads)).clamp(64, max)
+    }
+}
+
+/// Runs `f(lo, hi)` over `[0, n)` in chunks (in parallel when `par`), OR-ing the
+/// returned flags.
+fn chunks(
+    pool: Option<&rayon::ThreadPool>,
+    n: usize,
+    chunk: usize,
+    f: impl Fn(usize, usize) -> bool + Sync,
+) -> bool {
+    let nc = n.div_ceil(chunk);
+    if let (Some(pool), true) = (pool, nc > 1) {
+        pool.install(|| {
+            (0..nc)
+                .into_par_iter()
+                .map(|c| f(c * chunk, ((c + 1) * chunk).min(n)))
+                .reduce(|| false, |a, b| a | b)
+        })
+    } else {
+        let mut any = false;
+        for c in 0..nc {
+            any |= f(c * chunk, ((c + 1) * chunk).min(n));
+        }
+        any
+    }
+}
 
 impl Simulation {
     /// Creates a simulation; checks parameters and the time step.
@@ -245,16 +353,29 @@ impl Simulation {
         };
         let n = particles.len();
         let nw = walls.len();
+        let uniform = uniform_params(&species);
+        let kernel = match (&uniform, cfg.simd) {
+            (Some(_), true) => KernelKind::best_lanes(),
+            _ => KernelKind::Scalar,
+        };
         let mut sim = Self {
+            kernel,
             nlist: NeighborList::new(cfg.skin),
             cfg,
             particles,
             species,
+            uniform,
             walls,
-            slots: Vec::new(),
+            touching: Vec::new(),
+            hist: Vec::new(),
+            out: Vec::new(),
+            couple: Vec::new(),
             wall_slots: vec![WallSlot::default(); n * nw],
-            gather_start: Vec::new(),
-            gather: Vec::new(),
+            pairs: Vec::new(),
+            view: Vec::new(),
+            p_start: Vec::new(),
+            i_start: Vec::new(),
+            i_list: Vec::new(),
             time: 0.0,
             step: 0,
             forces_ready: false,
@@ -293,10 +414,12 @@ impl Simulation {
     pub fn state(&self) -> SimState {
         let p = &self.particles;
         let mut pair_history: Vec<(u32, u32, History)> = self
-            .slots
+            .pairs
             .iter()
-            .filter(|s| s.touching)
-            .map(|s| (p.id[s.p as usize], p.id[s.i as usize], s.hist))
+            .zip(&self.touching)
+            .zip(&self.hist)
+            .filter(|((_, &t), _)| t)
+            .map(|((&[a, b], _), h)| (p.id[a as usize], p.id[b as usize], *h))
             .collect();
         pair_history.sort_by_key(|&(a, b, _)| (a, b));
         let nw = self.walls.len();
@@ -320,18 +443,18 @@ impl Simulation {
     fn install_history(&mut self, pairs: &[(u32, u32, History)], walls: &[(u32, u32, History)]) {
         let p = &self.particles;
         let mut keyed: Vec<(u64, usize)> = self
-            .slots
+            .pairs
             .iter()
             .enumerate()
-            .map(|(k, s)| (pair_key(p.id[s.p as usize], p.id[s.i as usize]), k))
+            .map(|(k, &[a, b])| (pair_key(p.id[a as usize], p.id[b as usize]), k))
             .collect();
         keyed.sort_unstable();
         for &(a, b, h) in pairs {
             let key = pair_key(a, b);
             if let Ok(pos) = keyed.binary_search_by_key(&key, |&(k, _)| k) {
-                let slot = &mut self.slots[keyed[pos].1];
-                slot.hist = h;
-                slot.touching = true;
+                let k = keyed[pos].1;
+                self.hist[k] = h;
+                self.touching[k] = true;
             }
         }
         let nw = self.walls.len();
@@ -380,7 +503,40 @@ impl Simulation {
     }
     /// Number of candidate pairs in the Verlet list.
     pub fn candidate_pairs(&self) -> usize {
-        self.slots.len()
+        self.pairs.len()
+    }
+
+    /// Heap bytes held by the simulation between steps: particles, contact
+    /// storage, gather lists and the Verlet list (allocated capacities; the
+    /// rebuild's temporary buffers are not included).
+    pub fn memory_bytes(&self) -> usize {
+        fn b<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        let p = &self.particles;
+        let particles = b(&p.id)
+            + b(&p.pos)
+            + b(&p.vel)
+            + b(&p.omega)
+            + b(&p.force)
+            + b(&p.torque)
+            + b(&p.radius)
+            + b(&p.mass)
+            + b(&p.inv_mass)
+            + b(&p.inv_inertia)
+            + b(&p.species)
+            + b(&p.kind);
+        let contacts = b(&self.pairs)
+            + b(&self.view)
+            + b(&self.touching)
+            + b(&self.hist)
+            + b(&self.out)
+            + b(&self.couple)
+            + b(&self.wall_slots)
+            + b(&self.p_start)
+            + b(&self.i_start)
+            + b(&self.i_list);
+        particles + contacts + self.nlist.memory_bytes()
     }
 
     /// Changes the prescribed velocity of fixed particles. The springs are kept.
@@ -407,10 +563,10 @@ impl Simulation {
     pub fn set_pair_history(&mut self, id_a: u32, id_b: u32, h: History) -> bool {
         let p = &self.particles;
         let key = pair_key(id_a.min(id_b), id_a.max(id_b));
-        for s in &mut self.slots {
-            if pair_key(p.id[s.p as usize], p.id[s.i as usize]) == key {
-                s.hist = h;
-                s.touching = true;
+        for (k, &[a, b]) in self.pairs.iter().enumerate() {
+            if pair_key(p.id[a as usize], p.id[b as usize]) == key {
+                self.hist[k] = h;
+                self.touching[k] = true;
                 return true;
             }
         }
@@ -426,7 +582,7 @@ impl Simulation {
     /// (the evaluation before the time loop, physics.md §2).
     pub fn prepare(&mut self) -> Result<(), DemError> {
         if !self.forces_ready {
-            self.compute_forces();
+            self.compute_forces(None);
             self.forces_ready = true;
             self.check()?;
         }
@@ -435,35 +591,43 @@ impl Simulation {
 
     /// Advances one time step.
     pub fn step(&mut self) -> Result<(), DemError> {
+        self.run(1)
+    }
+
+    /// The first half of a step: the opening kick and drift. Returns whether
+    /// the Verlet list must be rebuilt before the forces.
+    fn step_begin(&mut self) -> Result<bool, DemError> {
         self.prepare()?;
         let dt = self.cfg.dt;
-        let domain = self.cfg.domain;
         let t0 = std::time::Instant::now();
-        match &self.pool {
-            Some(pl) => pl.install(|| kick_drift_par(&mut self.particles, dt, 0.5 * dt, &domain)),
-            None => kick_drift(&mut self.particles, dt, 0.5 * dt, &domain),
-        }
-        let t1 = std::time::Instant::now();
-        if self.nlist.needs_rebuild(&self.particles.pos, &domain) {
-            self.rebuild();
-        }
+        let moved = self.kick_drift(dt, 0.5 * dt);
+        self.timings.integrate += t0.elapsed().as_secs_f64();
+        Ok(moved)
+    }
+
+    /// The rest of a step: forces, the closing kick, the checks.
+    fn step_end(&mut self) -> Result<(), DemError> {
+        let dt = self.cfg.dt;
         let t2 = std::time::Instant::now();
-        self.compute_forces();
-        let t3 = std::time::Instant::now();
-        match &self.pool {
-            Some(pl) => pl.install(|| kick_par(&mut self.particles, 0.5 * dt)),
-            None => kick(&mut self.particles, 0.5 * dt),
-        }
-        let t4 = std::time::Instant::now();
-        self.timings.integrate += (t1 - t0).as_secs_f64() + (t4 - t3).as_secs_f64();
-        self.timings.neighbor += (t2 - t1).as_secs_f64();
-        self.timings.forces += (t3 - t2).as_secs_f64();
+        let flags = self.compute_forces(Some(0.5 * dt));
+        self.timings.forces += t2.elapsed().as_secs_f64();
         self.step += 1;
         self.time += dt;
-        let t5 = std::time::Instant::now();
-        let r = self.check();
-        self.timings.checks += t5.elapsed().as_secs_f64();
-        r
+        // the flags are a superset of the conditions check() reports
+        if flags {
+            let t4 = std::time::Instant::now();
+            let r = self.check();
+            self.timings.checks += t4.elapsed().as_secs_f64();
+            r
+        } else {
+            Ok(())
+        }
+    }
+
+    fn rebuild_timed(&mut self) {
+        let t1 = std::time::Instant::now();
+        self.rebuild();
+        self.timings.neighbor += t1.elapsed().as_secs_f64();
     }
 
     /// Seconds spent per phase so far.
@@ -472,13 +636,46 @@ impl Simulation {
     }
 
     /// Advances `n` steps.
+    ///
+    /// With several threads, the steps run inside the thread pool (one entry
+    /// for many steps, so the parallel loops start without a hand-over), except
+    /// the list rebuilds, which run on the calling thread: their allocations
+    /// then stay in the calling thread's allocator pool (spread over the
+    /// workers' pools they cost ~20% more peak memory).
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
-        for _ in 0..n {
-            self.step()?;
+        let pool = self.pool.clone();
+        let mut left = n;
+        while left > 0 {
+            let mut rebuild_due = false;
+            let mut steps = || -> Result<(), DemError> {
+                while left > 0 {
+                    if self.step_begin()? {
+                        rebuild_due = true;
+                        return Ok(());
+                    }
+                    self.step_end()?;
+                    left -= 1;
+                }
+                Ok(())
+            };
+            match &pool {
+                Some(pl) => pl.install(&mut steps)?,
+                None => steps()?,
+            }
+            if rebuild_due {
+                self.rebuild_timed();
+                match &pool {
+                    Some(pl) => pl.install(|| self.step_end())?,
+                    None => self.step_end()?,
+                }
+                left -= 1;
+            }
         }
         Ok(())
     }
 
+    /// The full check of the state after a step: a non-finite free particle,
+    /// then the contact with the largest overlap beyond its limit.
     fn check(&self) -> Result<(), DemError> {
         let p = &self.particles;
         let suggested = self.step_limit.max_stable_dt();
@@ -502,17 +699,23 @@ impl Simulation {
                 worst = Some((ratio, limit, a, b));
             }
         };
-        for s in &self.slots {
-            if s.touching {
-                let (a, b) = (s.p as usize, s.i as usize);
+        let img = cfg.domain.image();
+        for &k in &self.view {
+            let k = k as usize;
+            if self.touching[k] {
+                let [a, b] = self.pairs[k];
+                let (a, b) = (a as usize, b as usize);
                 let both_free = p.kind[a] == Kind::Free && p.kind[b] == Kind::Free;
                 let limit = if both_free {
                     cfg.max_overlap_fraction
                 } else {
                     cfg.max_overlap_fraction_fixed
                 };
+                // the overlap of the last evaluation (same arithmetic as the kernel)
+                let r = img.apply(p.pos[a] - p.pos[b]).length();
+                let delta = p.radius[a] + p.radius[b] - r;
                 consider(
-                    s.delta / p.radius[a].min(p.radius[b]),
+                    delta / p.radius[a].min(p.radius[b]),
                     limit,
                     a,
                     ContactPartner::Particle(b),
@@ -561,20 +764,88 @@ impl Simulation {
         Ok(())
     }
 
+    /// The opening half kick and drift of every particle, with the periodic
+    /// wrap. Returns whether the Verlet list must be rebuilt (some particle moved
+    /// more than half the skin since the last build).
+    fn kick_drift(&mut self, dt: f64, half: f64) -> bool {
+        let domain = self.cfg.domain;
+        let img = domain.image();
+        let lim = 0.25 * self.nlist.skin * self.nlist.skin;
+        let x_ref = self.nlist.reference_positions();
+        let n = self.particles.len();
+        let stale = x_ref.len() != n;
+        let Particles {
+            pos,
+            vel,
+            omega,
+            force,
+            torque,
+            inv_mass,
+            inv_inertia,
+            kind,
+            ..
+        } = &mut self.particles;
+        let (sp, sv, sw) = (Shared::new(pos), Shared::new(vel), Shared::new(omega));
+        let (force, torque, inv_mass, inv_inertia, kind) =
+            (&*force, &*torque, &*inv_mass, &*inv_inertia, &*kind);
+        let chunk = chunk_len(n, self.cfg.threads, PARTICLE_CHUNK);
+        let inp = DriftInputs {
+            force,
+            torque,
+            inv_mass,
+            inv_inertia,
+            kind,
+            x_ref: if stale { &[] } else { x_ref },
+            domain,
+            img,
+            lim,
+            dt,
+            half,
+        };
+        let far = chunks(self.pool.as_deref(), n, chunk, |lo, hi| {
+            // SAFETY: chunks are disjoint
+            let (pos, vel, omega) =
+                unsafe { (sp.range(lo, hi), sv.range(lo, hi), sw.range(lo, hi)) };
+            kick_drift_range(&inp, lo, pos, vel, omega)
+        });
+        if stale {
+            return true;
+        }
+        if !far {
+            return false;
+        }
+        // Some particle moved more than half the skin. A pair missing from the
+        // list can only touch once the two particles together moved more than
+        // the skin, so the list is still complete unless the two largest
+        // displacements add up to the skin (with a margin for rounding).
+        let (mut d1, mut d2) = (0.0f64, 0.0f64);
+        for (x, r) in self.particles.pos.iter().zip(x_ref) {
+            let d = img.apply(*x - *r).length_squared();
+            if d > d2 {
+                if d > d1 {
+                    d2 = d1;
+                    d1 = d;
+                } else {
+                    d2 = d;
+                }
+            }
+        }
+        d1.sqrt() + d2.sqrt() > self.nlist.skin * (1.0 - 1e-9)
+    }
+
     /// Rebuilds the Verlet list (after an optional spatial sort) and carries the
     /// springs of every touching pair over by id.
     fn rebuild(&mut self) {
-        // remember the springs by id key
-        let old: Vec<(u64, History)> = {
+        // remember the springs by ids
+        let old: Vec<(u32, u32, History)> = {
             let p = &self.particles;
-            let mut v: Vec<(u64, History)> = self
-                .slots
+            self.pairs
                 .iter()
-                .filter(|s| s.touching)
-                .map(|s| (pair_key(p.id[s.p as usize], p.id[s.i as usize]), s.hist))
-                .collect();
-            v.sort_unstable_by_key(|e| e.0);
-            v
+                .zip(&self.touching)
+                .zip(&self.hist)
+                .filter(|((_, &t), _)| t)
+                .map(|((&[a, b], _), h)| (p.id[a as usize], p.id[b as usize], *h))
+                .collect()
         };
         if self.cfg.spatial_sort {
             let order = NeighborList::cell_order(&self.particles, &self.cfg.domain, self.cfg.skin);
@@ -588,204 +859,279 @@ impl Simulation {
             }
             self.particles.permute(&order);
         }
-        self.nlist.build(&self.particles, &self.cfg.domain);
+        self.nlist
+            .build_par(&self.particles, &self.cfg.domain, self.pool.as_deref());
         let p = &self.particles;
-        let mut keyed: Vec<(u64, u32)> = self
-            .nlist
-            .pairs
-            .iter()
-            .enumerate()
-            .map(|(k, &[a, b])| (pair_key(p.id[a as usize], p.id[b as usize]), k as u32))
-            .collect();
-        keyed.sort_unstable();
-        self.slots.clear();
-        self.slots
-            .extend(self.nlist.pairs.iter().map(|&[a, b]| PairSlot {
-                p: a,
-                i: b,
-                ..Default::default()
-            }));
-        // merge old springs into the new slots
-        let mut j = 0;
-        for &(key, slot) in &keyed {
-            while j < old.len() && old[j].0 < key {
-                j += 1;
-            }
-            if j < old.len() && old[j].0 == key {
-                let s = &mut self.slots[slot as usize];
-                s.hist = old[j].1;
-                s.touching = true;
-            }
-        }
-        // gather lists sorted by partner id
         let n = p.len();
-        let mut count = vec![0u32; n + 1];
-        for s in &self.slots {
-            count[s.p as usize + 1] += 1;
-            count[s.i as usize + 1] += 1;
+        // the list's own copy is not kept (the slots hold the pairs)
+        let built = std::mem::take(&mut self.nlist.pairs);
+        let m = built.len();
+        // slot order: by P index (counting sort), then by the id of I
+        let mut p_start = vec![0u32; n + 1];
+        for &[a, _] in &built {
+            p_start[a as usize + 1] += 1;
         }
         for k in 0..n {
-            count[k + 1] += count[k];
+            p_start[k + 1] += p_start[k];
         }
-        let mut fill = count.clone();
-        let mut gather = vec![0u32; count[n] as usize];
-        for (k, s) in self.slots.iter().enumerate() {
-            let a = s.p as usize;
-            gather[fill[a] as usize] = (k as u32) * 2;
-            fill[a] += 1;
-            let b = s.i as usize;
-            gather[fill[b] as usize] = (k as u32) * 2 + 1;
-            fill[b] += 1;
-        }
-        let slots = &self.slots;
-        let partner_id = |e: u32| {
-            let s = &slots[(e / 2) as usize];
-            if e % 2 == 0 {
-                p.id[s.i as usize]
-            } else {
-                p.id[s.p as usize]
+        let mut order = vec![0u32; m];
+        {
+            let mut fill = p_start.clone();
+            for (t, &[a, _]) in built.iter().enumerate() {
+                order[fill[a as usize] as usize] = t as u32;
+                fill[a as usize] += 1;
             }
-        };
-        for k in 0..n {
-            let seg = &mut gather[count[k] as usize..count[k + 1] as usize];
-            seg.sort_unstable_by_key(|&e| partner_id(e));
         }
-        self.gather_start = count;
-        self.gather = gather;
+        let pool = self.pool.as_deref();
+        let pchunk = chunk_len(n, self.cfg.threads, PARTICLE_CHUNK);
+        {
+            let so = Shared::new(&mut order);
+            let (p_start, built) = (&p_start, &built);
+            chunks(pool, n, pchunk, |lo, hi| {
+                // SAFETY: the runs of disjoint particle ranges are disjoint
+                let run = unsafe { so.range(p_start[lo] as usize, p_start[hi] as usize) };
+                let base = p_start[lo] as usize;
+                for k in lo..hi {
+                    run[p_start[k] as usize - base..p_start[k + 1] as usize - base]
+                        .sort_unstable_by_key(|&t| p.id[built[t as usize][1] as usize]);
+                }
+                false
+            });
+        }
+        refill(&mut self.pairs, m, [0, 0]);
+        for (k, &t) in order.iter().enumerate() {
+            self.pairs[k] = built[t as usize];
+        }
+        refill(&mut self.view, m, 0);
+        for (k, &t) in order.iter().enumerate() {
+            self.view[t as usize] = k as u32;
+        }
+        drop(order);
+        drop(built);
+        let pairs = &self.pairs;
+        {
+            // fresh contact storage (all zero), filled in parallel
+            keep_len(&mut self.touching, m);
+            keep_len(&mut self.hist, m);
+            keep_len(&mut self.out, m);
+            keep_len(&mut self.couple, m);
+            let (st, sh) = (Shared::new(&mut self.touching), Shared::new(&mut self.hist));
+            let (so, sc) = (Shared::new(&mut self.out), Shared::new(&mut self.couple));
+            chunks(pool, m, 4 * PAIR_CHUNK, |lo, hi| {
+                // SAFETY: chunks are disjoint
+                unsafe {
+                    st.range(lo, hi).fill(false);
+                    sh.range(lo, hi).fill(History::ZERO);
+                    so.range(lo, hi).fill(PairOut::default());
+                    sc.range(lo, hi).fill(DVec3::ZERO);
+                }
+                false
+            });
+        }
+        // carry the old springs over: find P by id, then I by id in P's run
+        if !old.is_empty() {
+            let (index_of, unique) = IdIndex::new(&p.id);
+            let (sh, st) = (Shared::new(&mut self.hist), Shared::new(&mut self.touching));
+            let p_start = &p_start;
+            let ochunk = chunk_len(old.len(), self.cfg.threads, 4 * PARTICLE_CHUNK);
+            // with repeated ids two springs could land in one slot: then serially
+            let pool = if unique { pool } else { None };
+            chunks(pool, old.len(), ochunk, |lo, hi| {
+                for &(id_p, id_i, h) in &old[lo..hi] {
+                    let Some(a) = index_of.get(id_p) else {
+                        continue;
+                    };
+                    let run = p_start[a] as usize..p_start[a + 1] as usize;
+                    if let Some(k) = run.clone().find(|&k| p.id[pairs[k][1] as usize] == id_i) {
+                        // SAFETY: with unique ids each spring goes to its own slot;
+                        // otherwise this runs on one thread
+                        unsafe {
+                            *sh.at(k) = h;
+                            *st.at(k) = true;
+                        }
+                    }
+                }
+                false
+            });
+        }
+        // gather lists: P runs are contiguous; I lists sorted by the id of P
+        let mut i_start = vec![0u32; n + 1];
+        for &[_, b] in pairs {
+            i_start[b as usize + 1] += 1;
+        }
+        for k in 0..n {
+            i_start[k + 1] += i_start[k];
+        }
+        let mut fill = i_start.clone();
+        let mut i_list = vec![0u32; m];
+        for (k, &[_, b]) in pairs.iter().enumerate() {
+            i_list[fill[b as usize] as usize] = k as u32;
+            fill[b as usize] += 1;
+        }
+        {
+            let sl = Shared::new(&mut i_list);
+            let i_start = &i_start;
+            chunks(pool, n, pchunk, |lo, hi| {
+                // SAFETY: the segments of disjoint particle ranges are disjoint
+                let segs = unsafe { sl.range(i_start[lo] as usize, i_start[hi] as usize) };
+                let base = i_start[lo] as usize;
+                for k in lo..hi {
+                    segs[i_start[k] as usize - base..i_start[k + 1] as usize - base]
+                        .sort_unstable_by_key(|&q| p.id[pairs[q as usize][0] as usize]);
+                }
+                false
+            });
+        }
+        self.p_start = p_start;
+        self.i_start = i_start;
+        self.i_list = i_list;
     }
 
-    /// Zeroes and recomputes every force and torque.
-    fn compute_forces(&mut self) {
-        let pool = self.pool.clone();
+    /// Zeroes and recomputes every force and torque; with `kick = Some(Δt/2)`
+    /// also applies the closing half kick to each particle right after its
+    /// gather. Returns true when a non-finite free particle or an overlap above
+    /// the smaller of the two limits may be present (then [`Self::check`] must
+    /// run); without the kick the finiteness is not tested.
+    fn compute_forces(&mut self, kick: Option<f64>) -> bool {
+        let pool = self.pool.as_deref();
         let dt = self.cfg.dt;
         let img = self.cfg.domain.image();
         let gravity = self.cfg.gravity;
-        let p = &mut self.particles;
-        let slots = &mut self.slots;
-        let wall_slots = &mut self.wall_slots;
+        let lim_min = self
+            .cfg
+            .max_overlap_fraction
+            .min(self.cfg.max_overlap_fraction_fixed);
+        let Particles {
+            pos,
+            vel,
+            omega,
+            force,
+            torque,
+            radius,
+            mass,
+            inv_mass,
+            inv_inertia,
+            species: spc,
+            kind,
+            ..
+        } = &mut self.particles;
+        let (pos, radius, mass, inv_mass, inv_inertia, spc, kind) = (
+            &*pos,
+            &*radius,
+            &*mass,
+            &*inv_mass,
+            &*inv_inertia,
+            &*spc,
+            &*kind,
+        );
         let species = &self.species;
         let walls = &self.walls;
-        let gather_start = &self.gather_start;
-        let gather = &self.gather;
-        let mut body = || {
-            // 1. pair forces into slots
-            {
-                let pr: &Particles = p;
-                let kernel = |s: &mut PairSlot| pair_kernel(pr, species, &img, dt, s);
-                if pool.is_some() {
-                    slots
-                        .par_chunks_mut(CHUNK)
-                        .for_each(|c| c.iter_mut().for_each(kernel));
-                } else {
-                    slots.iter_mut().for_each(kernel);
-                }
-            }
-            // 2. wall contacts and gather per particle
-            let nw = walls.len();
-            let slots: &[PairSlot] = slots;
-            let pos = &p.pos;
-            let vel = &p.vel;
-            let omega = &p.omega;
-            let radius = &p.radius;
-            let kind = &p.kind;
-            let mass = &p.mass;
-            let spc = &p.species;
-            let per_particle = |k: usize, f: &mut DVec3, t: &mut DVec3, ws: &mut [WallSlot]| {
-                let mut fk = DVec3::ZERO;
-                let mut tk = DVec3::ZERO;
-                for &e in &gather[gather_start[k] as usize..gather_start[k + 1] as usize] {
-                    let s = &slots[(e >> 1) as usize];
-                    if !s.touching {
-                        continue;
-                    }
-                    if e & 1 == 0 {
-                        fk += s.f;
-                        tk += s.tp;
-                    } else {
-                        fk -= s.f;
-                        tk += s.ti;
-                    }
-                }
-                if kind[k] == Kind::Free {
-                    for (w, wall) in walls.iter().enumerate() {
-                        let ws = &mut ws[w];
-                        wall_kernel(
-                            wall,
-                            species.get(spc[k], wall.species),
-                            pos[k],
-                            vel[k],
-                            omega[k],
-                            radius[k],
-                            dt,
-                            ws,
-                        );
-                        if ws.touching {
-                            fk += ws.f;
-                            tk += ws.tau;
-                        }
-                    }
-                    fk += mass[k] * gravity;
-                }
-                *f = fk;
-                *t = tk;
+        // 1. pair forces into the slots
+        let overlap = {
+            let (vel, omega) = (&*vel, &*omega);
+            let pairs = &self.pairs;
+            let st = Shared::new(&mut self.touching);
+            let sh = Shared::new(&mut self.hist);
+            let so = Shared::new(&mut self.out);
+            let sc = Shared::new(&mut self.couple);
+            let inp = PairInputs {
+                pos,
+                vel,
+                omega,
+                radius,
+                img,
+                dt,
+                lim_min,
             };
-            let force = &mut p.force;
-            let torque = &mut p.torque;
-            if nw == 0 {
-                let run =
-                    |(k, (f, t)): (usize, (&mut DVec3, &mut DVec3))| per_particle(k, f, t, &mut []);
-                if pool.is_some() {
-                    force
-                        .par_iter_mut()
-                        .zip(torque.par_iter_mut())
-                        .enumerate()
-                        .with_min_len(CHUNK)
-                        .for_each(run);
-                } else {
-                    force
-                        .iter_mut()
-                        .zip(torque.iter_mut())
-                        .enumerate()
-                        .for_each(run);
+            let uniform = self.uniform.as_ref();
+            let kernel = self.kernel;
+            let chunk = chunk_len(pairs.len(), self.cfg.threads, PAIR_CHUNK);
+            chunks(pool, pairs.len(), chunk, |lo, hi| {
+                // SAFETY: chunks are disjoint
+                let (t, h, o, c) = unsafe {
+                    (
+                        st.range(lo, hi),
+                        sh.range(lo, hi),
+                        so.range(lo, hi),
+                        sc.range(lo, hi),
+                    )
+                };
+                let pr = &pairs[lo..hi];
+                match (uniform, kernel) {
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: chosen only where the CPU has AVX2
+                    (Some(par), KernelKind::LanesAvx2) => unsafe {
+                        lanes_range_avx2(&inp, par, pr, t, h, o, c)
+                    },
+                    #[cfg(not(target_arch = "x86_64"))]
+                    (Some(par), KernelKind::Lanes) => lanes_range_plain(&inp, par, pr, t, h, o, c),
+                    (Some(par), _) => pair_range(&inp, |_, _| par, pr, t, h, o, c),
+                    (None, _) => {
+                        pair_range(&inp, |a, b| species.get(spc[a], spc[b]), pr, t, h, o, c)
+                    }
                 }
-            } else {
-                let run =
-                    |(k, ((f, t), ws)): (usize, ((&mut DVec3, &mut DVec3), &mut [WallSlot]))| {
-                        per_particle(k, f, t, ws)
-                    };
-                if pool.is_some() {
-                    force
-                        .par_iter_mut()
-                        .zip(torque.par_iter_mut())
-                        .zip(wall_slots.par_chunks_mut(nw))
-                        .enumerate()
-                        .with_min_len(CHUNK)
-                        .for_each(run);
-                } else {
-                    force
-                        .iter_mut()
-                        .zip(torque.iter_mut())
-                        .zip(wall_slots.chunks_mut(nw))
-                        .enumerate()
-                        .for_each(run);
-                }
-            }
+            })
         };
-        match &self.pool {
-            Some(pl) => pl.install(&mut body),
-            None => body(),
-        }
+        // 2. wall contacts, gather per particle, gravity, closing half kick
+        let nw = walls.len();
+        let n = pos.len();
+        let out = &self.out;
+        let (p_start, i_start, i_list) = (&self.p_start, &self.i_start, &self.i_list);
+        let sf = Shared::new(force);
+        let st = Shared::new(torque);
+        let sv = Shared::new(vel);
+        let sw = Shared::new(omega);
+        let sws = Shared::new(&mut self.wall_slots);
+        let chunk = chunk_len(n, self.cfg.threads, PARTICLE_CHUNK);
+        let flags = chunks(pool, n, chunk, |lo, hi| {
+            // SAFETY: chunks are disjoint
+            let (force, torque, vel, omega, ws) = unsafe {
+                (
+                    sf.range(lo, hi),
+                    st.range(lo, hi),
+                    sv.range(lo, hi),
+                    sw.range(lo, hi),
+                    sws.range(lo * nw, hi * nw),
+                )
+            };
+            let g = GatherInputs {
+                pos,
+                radius,
+                mass,
+                inv_mass,
+                inv_inertia,
+                spc,
+                kind,
+                species,
+                walls,
+                out,
+                i_list,
+                i_start,
+                p_start,
+                gravity,
+                dt,
+                lim_min,
+            };
+            match kick {
+                Some(half) => gather_range::<true>(&g, lo, half, force, torque, vel, omega, ws),
+                None => gather_range::<false>(&g, lo, 0.0, force, torque, vel, omega, ws),
+            }
+        });
+        overlap | flags
     }
 
     /// Calls `f` for every active contact (pairs in list order, then walls by particle).
     pub fn for_each_contact(&self, mut f: impl FnMut(ContactView)) {
         let p = &self.particles;
         let img = self.cfg.domain.image();
-        for s in &self.slots {
-            if !s.touching {
+        for &k in &self.view {
+            let k = k as usize;
+            if !self.touching[k] {
                 continue;
             }
-            let (a, b) = (s.p as usize, s.i as usize);
+            let [a, b] = self.pairs[k];
+            let (a, b) = (a as usize, b as usize);
+            let o = &self.out[k];
             let branch = img.apply(p.pos[a] - p.pos[b]);
             let r = branch.length();
             let n = branch / r;
@@ -793,15 +1139,15 @@ impl Simulation {
             f(ContactView {
                 p: a,
                 partner: ContactPartner::Particle(b),
-                force_on_p: s.f,
-                couple_on_p: s.couple,
-                torque_on_p: s.tp,
-                torque_on_i: s.ti,
+                force_on_p: o.f,
+                couple_on_p: self.couple[k],
+                torque_on_p: o.tp,
+                torque_on_i: o.ti,
                 normal: n,
                 branch,
                 contact_point: p.pos[a] - (p.radius[a] - 0.5 * delta) * n,
                 delta,
-                history: s.hist,
+                history: self.hist[k],
             });
         }
         let nw = self.walls.len();
@@ -831,31 +1177,671 @@ impl Simulation {
     }
 }
 
+/// Sets `v` to `m` copies of `x` with a capacity close to `m` (a list that
+/// grows by a few pairs must not double its arrays).
+fn refill<T: Clone>(v: &mut Vec<T>, m: usize, x: T) {
+    v.clear();
+    if v.capacity() < m || v.capacity() > m + m / 4 + 64 {
+        *v = Vec::new();
+        v.reserve_exact(m + m / 16);
+    }
+    v.resize(m, x);
+}
+
+/// Gives `v` length `m` with a capacity close to `m` (as [`refill`]); the
+/// contents are to be overwritten by the caller (only elements beyond the old
+/// length are written here).
+fn keep_len<T: Clone + Default>(v: &mut Vec<T>, m: usize) {
+    if v.capacity() < m || v.capacity() > m + m / 4 + 64 {
+        *v = Vec::new();
+        v.reserve_exact(m + m / 16);
+    }
+    v.resize(m, T::default());
+}
+
+/// Particle index by id: a table when the ids are dense enough, else a
+/// sorted list.
+enum IdIndex {
+    Table(Vec<u32>),
+    Sorted(Vec<(u32, u32)>),
+}
+
+impl IdIndex {
+    /// The index, and whether the ids are unique (they are unless a caller
+    /// built `Particles` by hand with repeated ids).
+    fn new(ids: &[u32]) -> (Self, bool) {
+        let max = ids.iter().copied().max().unwrap_or(0) as usize;
+        if max <= 4 * ids.len() + 1024 {
+            let mut t = vec![u32::MAX; max + 1];
+            let mut unique = true;
+            for (k, &id) in ids.iter().enumerate() {
+                unique &= t[id as usize] == u32::MAX;
+                t[id as usize] = k as u32;
+            }
+            (IdIndex::Table(t), unique)
+        } else {
+            let mut v: Vec<(u32, u32)> = ids
+                .iter()
+                .enumerate()
+                .map(|(k, &id)| (id, k as u32))
+                .collect();
+            v.sort_unstable();
+            let unique = v.windows(2).all(|w| w[0].0 != w[1].0);
+            (IdIndex::Sorted(v), unique)
+        }
+    }
+
+    fn get(&self, id: u32) -> Option<usize> {
+        match self {
+            IdIndex::Table(t) => t
+                .get(id as usize)
+                .copied()
+                .filter(|&k| k != u32::MAX)
+                .map(|k| k as usize),
+            IdIndex::Sorted(v) => v
+                .binary_search_by_key(&id, |e| e.0)
+                .ok()
+                .map(|i| v[i].1 as usize),
+        }
+    }
+}
+
+/// The parameters of every species pair when they are all equal.
+fn uniform_params(species: &SpeciesTable) -> Option<crate::species::ContactParams> {
+    let n = species.len() as u16;
+    if n == 0 {
+        return None;
+    }
+    let first = *species.get(0, 0);
+    (0..n)
+        .all(|a| (0..n).all(|b| *species.get(a, b) == first))
+        .then_some(first)
+}
+
 #[inline(always)]
 fn pair_key(id_p: u32, id_i: u32) -> u64 {
     ((id_p as u64) << 32) | id_i as u64
 }
 
-/// Evaluates one candidate pair (physics.md §1.1–§1.7).
-#[inline(always)]
-fn pair_kernel(
-    p: &Particles,
-    species: &SpeciesTable,
-    img: &crate::domain::MinImage,
+/// The pair kernel in use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum KernelKind {
+    /// One pair at a time ([`pair_kernel`]).
+    Scalar,
+    /// [`law::lanes`] with portable lanes (targets other than x86_64).
+    #[cfg(not(target_arch = "x86_64"))]
+    Lanes,
+    /// [`law::lanes`], compiled with AVX2 (4 f64 per register).
+    #[cfg(target_arch = "x86_64")]
+    LanesAvx2,
+}
+
+impl KernelKind {
+    fn best_lanes() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                KernelKind::LanesAvx2
+            } else {
+                KernelKind::Scalar
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        KernelKind::Lanes
+    }
+}
+
+/// Read-only inputs of the opening kick and drift.
+struct DriftInputs<'a> {
+    force: &'a [DVec3],
+    torque: &'a [DVec3],
+    inv_mass: &'a [f64],
+    inv_inertia: &'a [f64],
+    kind: &'a [Kind],
+    /// Positions at the last list build (empty: a rebuild is due anyway).
+    x_ref: &'a [DVec3],
+    domain: Domain,
+    img: crate::domain::MinImage,
+    lim: f64,
     dt: f64,
-    s: &mut PairSlot,
-) {
-    let (a, b) = (s.p as usize, s.i as usize);
-    let branch = img.apply(p.pos[a] - p.pos[b]);
+    half: f64,
+}
+
+/// Kick and drift of particles `lo..lo + pos.len()` (physics.md §2 steps 2–3);
+/// returns whether one of them moved more than half the skin since the last
+/// list build (then the caller looks closer).
+#[inline(never)]
+fn kick_drift_range(
+    g: &DriftInputs,
+    lo: usize,
+    pos: &mut [DVec3],
+    vel: &mut [DVec3],
+    omega: &mut [DVec3],
+) -> bool {
+    let m = pos.len();
+    let (vel, omega) = (&mut vel[..m], &mut omega[..m]);
+    let (force, torque) = (&g.force[lo..lo + m], &g.torque[lo..lo + m]);
+    let (inv_mass, inv_inertia) = (&g.inv_mass[lo..lo + m], &g.inv_inertia[lo..lo + m]);
+    let kind = &g.kind[lo..lo + m];
+    let (dt, half) = (g.dt, g.half);
+    for j in 0..m {
+        let (x, v, w) = (&mut pos[j], &mut vel[j], &mut omega[j]);
+        match kind[j] {
+            Kind::Free => {
+                *v += force[j] * (inv_mass[j] * half);
+                *x += *v * dt;
+                *w += torque[j] * (inv_inertia[j] * half);
+            }
+            Kind::Fixed => {
+                *x += *v * dt;
+            }
+        }
+        *x = g.domain.wrap(*x);
+    }
+    if g.x_ref.is_empty() {
+        return false;
+    }
+    let x_ref = &g.x_ref[lo..lo + m];
+    let mut moved = false;
+    for j in 0..m {
+        moved |= g.img.apply(pos[j] - x_ref[j]).length_squared() > g.lim;
+    }
+    moved
+}
+
+/// Read-only inputs of the gather.
+struct GatherInputs<'a> {
+    pos: &'a [DVec3],
+    radius: &'a [f64],
+    mass: &'a [f64],
+    inv_mass: &'a [f64],
+    inv_inertia: &'a [f64],
+    spc: &'a [u16],
+    kind: &'a [Kind],
+    species: &'a SpeciesTable,
+    walls: &'a [FlatWall],
+    out: &'a [PairOut],
+    i_list: &'a [u32],
+    i_start: &'a [u32],
+    p_start: &'a [u32],
+    gravity: DVec3,
+    dt: f64,
+    lim_min: f64,
+}
+
+/// True when all components are finite: x − x is +0 for a finite x and NaN
+/// otherwise, and a sum with a NaN is NaN.
+#[inline(always)]
+#[allow(clippy::eq_op)]
+fn all_finite(v: [DVec3; 3]) -> bool {
+    let d = |x: f64| x - x;
+    let s = (d(v[0].x) + d(v[0].y) + d(v[0].z))
+        + (d(v[1].x) + d(v[1].y) + d(v[1].z))
+        + (d(v[2].x) + d(v[2].y) + d(v[2].z));
+    s == 0.0
+}
+
+/// The gather of particles `lo..lo + force.len()`: pair contributions in the
+/// order of the partner ids, then walls, then gravity; with `KICK` also the
+/// closing half kick and the finiteness test. Returns the check flag.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn gather_range<const KICK: bool>(
+    g: &GatherInputs,
+    lo: usize,
+    half: f64,
+    force: &mut [DVec3],
+    torque: &mut [DVec3],
+    vel: &mut [DVec3],
+    omega: &mut [DVec3],
+    ws: &mut [WallSlot],
+) -> bool {
+    let nw = g.walls.len();
+    let m = force.len();
+    let (torque, vel, omega) = (&mut torque[..m], &mut vel[..m], &mut omega[..m]);
+    let i_start = &g.i_start[lo..lo + m + 1];
+    let p_start = &g.p_start[lo..lo + m + 1];
+    let (pos, radius, mass) = (
+        &g.pos[lo..lo + m],
+        &g.radius[lo..lo + m],
+        &g.mass[lo..lo + m],
+    );
+    let (inv_mass, inv_inertia) = (&g.inv_mass[lo..lo + m], &g.inv_inertia[lo..lo + m]);
+    let (spc, kind) = (&g.spc[lo..lo + m], &g.kind[lo..lo + m]);
+    let (out, i_list) = (g.out, g.i_list);
+    let mut flag = false;
+    for j in 0..m {
+        let mut fk = DVec3::ZERO;
+        let mut tk = DVec3::ZERO;
+        for &q in &i_list[i_start[j] as usize..i_start[j + 1] as usize] {
+            let o = &out[q as usize];
+            fk -= o.f;
+            tk += o.ti;
+        }
+        for o in &out[p_start[j] as usize..p_start[j + 1] as usize] {
+            fk += o.f;
+            tk += o.tp;
+        }
+        let free = kind[j] == Kind::Free;
+        if free {
+            for (w, wall) in g.walls.iter().enumerate() {
+                let ws = &mut ws[j * nw + w];
+                wall_kernel(
+                    wall,
+                    g.species.get(spc[j], wall.species),
+                    pos[j],
+                    vel[j],
+                    omega[j],
+                    radius[j],
+                    g.dt,
+                    ws,
+                );
+                if ws.touching {
+                    fk += ws.f;
+                    tk += ws.tau;
+                    flag |= ws.delta / radius[j] > g.lim_min;
+                }
+            }
+            fk += mass[j] * g.gravity;
+        }
+        force[j] = fk;
+        torque[j] = tk;
+        if KICK && free {
+            vel[j] += fk * (inv_mass[j] * half);
+            omega[j] += tk * (inv_inertia[j] * half);
+            flag |= !all_finite([pos[j], vel[j], omega[j]]);
+        }
+    }
+    flag
+}
+
+/// Read-only inputs of the pair kernel.
+struct PairInputs<'a> {
+    pos: &'a [DVec3],
+    vel: &'a [DVec3],
+    omega: &'a [DVec3],
+    radius: &'a [f64],
+    img: crate::domain::MinImage,
+    dt: f64,
+    /// The smaller of the two overlap limits (for the check flag).
+    lim_min: f64,
+}
+
+/// Evaluates a range of candidate pairs; returns true when some overlap
+/// exceeds `lim_min` of the smaller radius.
+#[inline(always)]
+fn pair_range<'p>(
+    inp: &PairInputs,
+    params: impl Fn(usize, usize) -> &'p crate::species::ContactParams,
+    pairs: &[[u32; 2]],
+    touching: &mut [bool],
+    hist: &mut [History],
+    out: &mut [PairOut],
+    couple: &mut [DVec3],
+) -> bool {
+    let mut flag = false;
+    for j in 0..pairs.len() {
+        let [a, b] = pairs[j];
+        let (a, b) = (a as usize, b as usize);
+        flag |= pair_kernel(
+            inp,
+            &params,
+            a,
+            b,
+            &mut touching[j],
+            &mut hist[j],
+            &mut out[j],
+            &mut couple[j],
+        );
+    }
+    flag
+}
+
+/// Pairs per sub-range of the two-pass lane kernel (its buffers stay in L1).
+const SUB: usize = 256;
+
+/// The touching pairs of a sub-range, found by the distance pass (struct of
+/// arrays, so that a batch of [`W`] is read with vector loads).
+struct Touching {
+    slot: [usize; SUB + W],
+    a: [usize; SUB + W],
+    b: [usize; SUB + W],
+    bx: [f64; SUB + W],
+    by: [f64; SUB + W],
+    bz: [f64; SUB + W],
+    r2: [f64; SUB + W],
+}
+
+/// One batch of [`W`] touching pairs (entries `g..g + W` of a [`Touching`]).
+struct Batch<'a> {
+    /// Lanes to store (the others are padding).
+    n: usize,
+    slot: &'a [usize; W],
+    a: &'a [usize; W],
+    b: &'a [usize; W],
+    bx: &'a [f64; W],
+    by: &'a [f64; W],
+    bz: &'a [f64; W],
+    r2: &'a [f64; W],
+}
+
+/// [`lanes_range`] compiled with AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn lanes_range_avx2(
+    inp: &PairInputs,
+    par: &crate::species::ContactParams,
+    pairs: &[[u32; 2]],
+    touching: &mut [bool],
+    hist: &mut [History],
+    out: &mut [PairOut],
+    couple: &mut [DVec3],
+) -> bool {
+    lanes_range(inp, par, pairs, touching, hist, out, couple)
+}
+
+/// [`lanes_range`] with portable lanes.
+#[cfg(not(target_arch = "x86_64"))]
+fn lanes_range_plain(
+    inp: &PairInputs,
+    par: &crate::species::ContactParams,
+    pairs: &[[u32; 2]],
+    touching: &mut [bool],
+    hist: &mut [History],
+    out: &mut [PairOut],
+    couple: &mut [DVec3],
+) -> bool {
+    lanes_range(inp, par, pairs, touching, hist, out, couple)
+}
+
+/// Like [`pair_range`] with one parameter set: the distance test per pair,
+/// then the touching pairs [`W`] at a time through [`law::lanes`]. Same
+/// results, bit for bit, as [`pair_kernel`].
+#[inline(always)]
+fn lanes_range(
+    inp: &PairInputs,
+    par: &crate::species::ContactParams,
+    pairs: &[[u32; 2]],
+    touching: &mut [bool],
+    hist: &mut [History],
+    out: &mut [PairOut],
+    couple: &mut [DVec3],
+) -> bool {
+    // the lane kernel indexes without bounds checks: every particle index is
+    // checked against `pos` in pass 1, every slot is below `pairs.len()`
+    let np = inp.pos.len();
+    assert!(inp.vel.len() == np && inp.omega.len() == np && inp.radius.len() == np);
+    let m = pairs.len();
+    assert!(touching.len() == m && hist.len() == m && out.len() == m && couple.len() == m);
+    let (img_len, img_half) = inp.img.parts();
+    let mut flag = false;
+    let mut buf = Touching {
+        slot: [0; SUB + W],
+        a: [0; SUB + W],
+        b: [0; SUB + W],
+        bx: [0.0; SUB + W],
+        by: [0.0; SUB + W],
+        bz: [0.0; SUB + W],
+        r2: [0.0; SUB + W],
+    };
+    let mut lo = 0;
+    while lo < pairs.len() {
+        let hi = (lo + SUB).min(pairs.len());
+        // pass 1: the distance test of every pair; touching pairs are appended
+        // without a branch
+        let mut cnt = 0;
+        let mut j = lo;
+        // four pairs at a time: the same operations as `MinImage::apply`,
+        // `length_squared` and the test below, per lane
+        while j + W <= hi {
+            use law::lanes::{F, V};
+            let ia: [usize; W] = std::array::from_fn(|l| pairs[j + l][0] as usize);
+            let ib: [usize; W] = std::array::from_fn(|l| pairs[j + l][1] as usize);
+            assert!(ia.iter().chain(&ib).all(|&k| k < np));
+            // SAFETY: indices checked against `pos`, which `radius` matches
+            let (xa, xb, ra, rb) = unsafe {
+                let p3 = |k: usize| inp.pos.as_ptr().add(k) as *const f64;
+                let r = |k: usize| *inp.radius.get_unchecked(k);
+                (
+                    law::lanes::load3(ia.map(p3)),
+                    law::lanes::load3(ib.map(p3)),
+                    F::from_array(ia.map(r)),
+                    F::from_array(ib.map(r)),
+                )
+            };
+            let d = xa - xb;
+            let wrap = |d: F, len: f64, half: f64| {
+                let (len, half) = (F::splat(len), F::splat(half));
+                let up = d.gt(half);
+                let down = d.lt(-half);
+                up.select(d - len, down.select(d + len, d))
+            };
+            let branch = V {
+                x: wrap(d.x, img_len.x, img_half.x),
+                y: wrap(d.y, img_len.y, img_half.y),
+                z: wrap(d.z, img_len.z, img_half.z),
+            };
+            let r2 = branch.length_squared();
+            let sum = ra + rb;
+            let touch = r2.nge(sum * sum).bits();
+            let (bx, by, bz, r2) = (
+                branch.x.to_array(),
+                branch.y.to_array(),
+                branch.z.to_array(),
+                r2.to_array(),
+            );
+            for l in 0..W {
+                let t = (touch >> l) & 1 != 0;
+                let q = j + l;
+                let was = touching[q];
+                if std::hint::black_box(was as u8 & !t as u8) != 0 {
+                    hist[q] = History::ZERO;
+                    out[q] = PairOut::default();
+                }
+                touching[q] = t;
+                buf.slot[cnt] = q;
+                buf.a[cnt] = ia[l];
+                buf.b[cnt] = ib[l];
+                buf.bx[cnt] = bx[l];
+                buf.by[cnt] = by[l];
+                buf.bz[cnt] = bz[l];
+                buf.r2[cnt] = r2[l];
+                cnt += t as usize;
+            }
+            j += W;
+        }
+        for j in j..hi {
+            let [a, b] = pairs[j];
+            let (a, b) = (a as usize, b as usize);
+            let branch = inp.img.apply(inp.pos[a] - inp.pos[b]);
+            let r2 = branch.length_squared();
+            let sum = inp.radius[a] + inp.radius[b];
+            // as the scalar kernel's `if r2 >= sum * sum` (NaN counts as touching)
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            let touch = !(r2 >= sum * sum);
+            // one rarely taken branch (a pair that just separated), not two
+            // data-dependent ones
+            let was = touching[j];
+            if std::hint::black_box(was as u8 & !touch as u8) != 0 {
+                hist[j] = History::ZERO;
+                out[j] = PairOut::default();
+            }
+            touching[j] = touch;
+            buf.slot[cnt] = j;
+            buf.a[cnt] = a;
+            buf.b[cnt] = b;
+            buf.bx[cnt] = branch.x;
+            buf.by[cnt] = branch.y;
+            buf.bz[cnt] = branch.z;
+            buf.r2[cnt] = r2;
+            cnt += touch as usize;
+        }
+        // pad the last batch with copies of its first lane (evaluated, never stored)
+        let full = cnt - cnt % W;
+        if full < cnt {
+            for l in cnt..full + W {
+                buf.slot[l] = buf.slot[full];
+                buf.a[l] = buf.a[full];
+                buf.b[l] = buf.b[full];
+                buf.bx[l] = buf.bx[full];
+                buf.by[l] = buf.by[full];
+                buf.bz[l] = buf.bz[full];
+                buf.r2[l] = buf.r2[full];
+            }
+        }
+        // pass 2: the law, W touching pairs at a time
+        let mut g = 0;
+        while g < cnt {
+            #[inline(always)]
+            fn win<T>(x: &[T; SUB + W], g: usize) -> &[T; W] {
+                x[g..g + W].try_into().unwrap()
+            }
+            let w = |x| win(x, g);
+            let wf = |x| win(x, g);
+            let bt = Batch {
+                n: (cnt - g).min(W),
+                slot: w(&buf.slot),
+                a: w(&buf.a),
+                b: w(&buf.b),
+                bx: wf(&buf.bx),
+                by: wf(&buf.by),
+                bz: wf(&buf.bz),
+                r2: wf(&buf.r2),
+            };
+            // SAFETY: see the assertions above
+            flag |= unsafe { lanes_batch(inp, par, &bt, hist, out, couple) };
+            g += W;
+        }
+        lo = hi;
+    }
+    flag
+}
+
+/// # Safety
+/// Every `bt.a`, `bt.b` must be below the length of `inp.vel`, `inp.omega` and
+/// `inp.radius`, every `bt.slot` below the lengths of `hist`, `out` and `couple`.
+///
+/// [`pair_kernel`] for the touching pairs of a batch, one per lane; stores
+/// lanes `0..bt.n`.
+#[inline(always)]
+unsafe fn lanes_batch(
+    inp: &PairInputs,
+    par: &crate::species::ContactParams,
+    bt: &Batch,
+    hist: &mut [History],
+    out: &mut [PairOut],
+    couple: &mut [DVec3],
+) -> bool {
+    use law::lanes::{HistLanes, KinLanes, F, V};
+    /// `DVec3` is three consecutive f64 (`repr(C)`).
+    #[inline(always)]
+    fn f64s(v: &DVec3) -> *const f64 {
+        v as *const DVec3 as *const f64
+    }
+    #[inline(always)]
+    unsafe fn load3(v: &[DVec3], idx: &[usize; W]) -> V {
+        let e = |l: usize| f64s(v.get_unchecked(idx[l]));
+        law::lanes::load3([e(0), e(1), e(2), e(3)])
+    }
+    #[inline(always)]
+    unsafe fn load1(v: &[f64], idx: &[usize; W]) -> F {
+        let e = |l: usize| *v.get_unchecked(idx[l]);
+        F::from_array([e(0), e(1), e(2), e(3)])
+    }
+    let ra = load1(inp.radius, bt.a);
+    let rb = load1(inp.radius, bt.b);
+    let branch = V {
+        x: F::from_array(*bt.bx),
+        y: F::from_array(*bt.by),
+        z: F::from_array(*bt.bz),
+    };
+    let sum = ra + rb;
+    let r = F::from_array(*bt.r2).sqrt();
+    let n = branch.div_s(r);
+    let delta = sum - r;
+    let half = F::splat(0.5);
+    let l_p = V::scaled(-(ra - half * delta), n);
+    let l_i = V::scaled(rb - half * delta, n);
+    let (va, vb) = (load3(inp.vel, bt.a), load3(inp.vel, bt.b));
+    let (wa, wb) = (load3(inp.omega, bt.a), load3(inp.omega, bt.b));
+    let v_rel = (va + wa.cross(l_p)) - (vb + wb.cross(l_i));
+    let v_n = v_rel.dot(n);
+    let kin = KinLanes {
+        n,
+        r_pi: r,
+        delta,
+        d_eff: F::splat(2.0) * ra * rb / sum,
+        v_n,
+        v_t: v_rel - V::scaled(v_n, n),
+        dv: va - vb,
+        w_rel: wa - wb,
+    };
+    let mut h = {
+        let hs: [&History; W] = [
+            hist.get_unchecked(bt.slot[0]),
+            hist.get_unchecked(bt.slot[1]),
+            hist.get_unchecked(bt.slot[2]),
+            hist.get_unchecked(bt.slot[3]),
+        ];
+        HistLanes {
+            sliding: law::lanes::load3(hs.map(|h| f64s(&h.sliding))),
+            rolling: law::lanes::load3(hs.map(|h| f64s(&h.rolling))),
+            torsion: law::lanes::load3(hs.map(|h| f64s(&h.torsion))),
+        }
+    };
+    let (force, cpl) = law::lanes::evaluate(par, &kin, &mut h, inp.dt);
+    let tp = cpl + l_p.cross(force);
+    let ti = -cpl - l_i.cross(force);
+    let flag = (delta / ra.min(rb)).gt(F::splat(inp.lim_min)).any();
+    // lanes 0..n to the slots (pointers to lanes >= n are never written)
+    let slot = |l: usize| bt.slot[l];
+    let dst = |f: &dyn Fn(usize) -> *mut f64| [f(0), f(1), f(2), f(3)];
+    let outp = out.as_mut_ptr();
+    let cplp = couple.as_mut_ptr();
+    let histp = hist.as_mut_ptr();
+    let n = bt.n;
+    use std::ptr::addr_of_mut;
+    let f3 = |p: *mut DVec3| p as *mut f64;
+    law::lanes::store3(force, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).f))), n);
+    law::lanes::store3(tp, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).tp))), n);
+    law::lanes::store3(ti, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).ti))), n);
+    law::lanes::store3(cpl, dst(&|l| f3(cplp.add(slot(l)))), n);
+    let hp = |l: usize| histp.add(slot(l));
+    law::lanes::store3(h.sliding, dst(&|l| f3(addr_of_mut!((*hp(l)).sliding))), n);
+    law::lanes::store3(h.rolling, dst(&|l| f3(addr_of_mut!((*hp(l)).rolling))), n);
+    law::lanes::store3(h.torsion, dst(&|l| f3(addr_of_mut!((*hp(l)).torsion))), n);
+    flag
+}
+
+/// Evaluates one candidate pair (physics.md §1.1–§1.7); returns true when its
+/// overlap exceeds `lim_min` of the smaller radius.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn pair_kernel<'p>(
+    inp: &PairInputs,
+    params: &impl Fn(usize, usize) -> &'p crate::species::ContactParams,
+    a: usize,
+    b: usize,
+    touching: &mut bool,
+    hist: &mut History,
+    out: &mut PairOut,
+    couple: &mut DVec3,
+) -> bool {
+    let p = inp;
+    let branch = p.img.apply(p.pos[a] - p.pos[b]);
     let r2 = branch.length_squared();
     let (ra, rb) = (p.radius[a], p.radius[b]);
     let sum = ra + rb;
     if r2 >= sum * sum {
-        if s.touching {
-            s.touching = false;
-            s.hist = History::ZERO;
+        if *touching {
+            *touching = false;
+            *hist = History::ZERO;
+            *out = PairOut::default();
         }
-        return;
+        return false;
     }
     let r = r2.sqrt();
     let n = branch / r;
@@ -877,14 +1863,13 @@ fn pair_kernel(
         w_rel: wa - wb,
         pair: true,
     };
-    let params = species.get(p.species[a], p.species[b]);
-    let out = law::evaluate(params, &kin, &mut s.hist, dt);
-    s.touching = true;
-    s.delta = delta;
-    s.f = out.force;
-    s.couple = out.couple;
-    s.tp = out.couple + l_p.cross(out.force);
-    s.ti = -out.couple - l_i.cross(out.force);
+    let res = law::evaluate(params(a, b), &kin, hist, p.dt);
+    *touching = true;
+    out.f = res.force;
+    *couple = res.couple;
+    out.tp = res.couple + l_p.cross(res.force);
+    out.ti = -res.couple - l_i.cross(res.force);
+    delta / ra.min(rb) > p.lim_min
 }
 
 /// Evaluates the contact of a free particle with a flat wall at rest.
@@ -929,87 +1914,4 @@ fn wall_kernel(
     s.f = out.force;
     s.couple = out.couple;
     s.tau = out.couple + l_p.cross(out.force);
-}
-
-fn kick_drift(p: &mut Particles, dt: f64, half: f64, domain: &Domain) {
-    let n = p.len();
-    for k in 0..n {
-        match p.kind[k] {
-            Kind::Free => {
-                p.vel[k] += p.force[k] * (p.inv_mass[k] * half);
-                p.pos[k] += p.vel[k] * dt;
-                p.omega[k] += p.torque[k] * (p.inv_inertia[k] * half);
-            }
-            Kind::Fixed => {
-                p.pos[k] += p.vel[k] * dt;
-            }
-        }
-        p.pos[k] = domain.wrap(p.pos[k]);
-    }
-}
-
-fn kick(p: &mut Particles, half: f64) {
-    for k in 0..p.len() {
-        if p.kind[k] == Kind::Free {
-            p.vel[k] += p.force[k] * (p.inv_mass[k] * half);
-            p.omega[k] += p.torque[k] * (p.inv_inertia[k] * half);
-        }
-    }
-}
-
-/// Same arithmetic as [`kick_drift`], over particle chunks in parallel.
-fn kick_drift_par(p: &mut Particles, dt: f64, half: f64, domain: &Domain) {
-    let Particles {
-        pos,
-        vel,
-        omega,
-        force,
-        torque,
-        inv_mass,
-        inv_inertia,
-        kind,
-        ..
-    } = p;
-    pos.par_iter_mut()
-        .zip(vel.par_iter_mut())
-        .zip(omega.par_iter_mut())
-        .enumerate()
-        .with_min_len(CHUNK)
-        .for_each(|(k, ((x, v), w))| {
-            match kind[k] {
-                Kind::Free => {
-                    *v += force[k] * (inv_mass[k] * half);
-                    *x += *v * dt;
-                    *w += torque[k] * (inv_inertia[k] * half);
-                }
-                Kind::Fixed => {
-                    *x += *v * dt;
-                }
-            }
-            *x = domain.wrap(*x);
-        });
-}
-
-/// Same arithmetic as [`kick`], over particle chunks in parallel.
-fn kick_par(p: &mut Particles, half: f64) {
-    let Particles {
-        vel,
-        omega,
-        force,
-        torque,
-        inv_mass,
-        inv_inertia,
-        kind,
-        ..
-    } = p;
-    vel.par_iter_mut()
-        .zip(omega.par_iter_mut())
-        .enumerate()
-        .with_min_len(CHUNK)
-        .for_each(|(k, (v, w))| {
-            if kind[k] == Kind::Free {
-                *v += force[k] * (inv_mass[k] * half);
-                *w += torque[k] * (inv_inertia[k] * half);
-            }
-        });
 }

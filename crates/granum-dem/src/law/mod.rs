@@ -33,6 +33,7 @@
 //! assert_eq!(tangential_drag(&kin, 2.0), DVec3::new(-2.0, 0.0, 0.0));
 //! ```
 
+pub(crate) mod lanes;
 pub mod luding2008_rolling;
 pub mod luding2008_torsion;
 pub mod normal;
