@@ -42,6 +42,7 @@ pub fn run_point(dir: &Path, preset: &str, threads: usize) -> Result<()> {
     let params =
         PointParams::from_json(&text).map_err(|e| anyhow::anyhow!("{}: {e}", pj.display()))?;
     let scn = point_scenario(cell, &params);
+    let _lock = StudyLock::take_named(dir, ".granum-point.lock", "granum run-point")?;
     let mut prog = crate::progress::Progress::new(&params.dir);
     let mut cb = |p: &granum_study::run::ProgressInfo| prog.show(p);
     let opts = granum_study::run::RunOptions {
@@ -65,14 +66,20 @@ pub fn run_point(dir: &Path, preset: &str, threads: usize) -> Result<()> {
     Ok(())
 }
 
-/// A lock on a study directory: refuses a second `granum study` on it.
+/// A lock file holding the owner's pid: refuses a second `granum study` on a
+/// study directory, or a second process on one point (e.g. a point still run
+/// by an orphaned child of a killed study). Locks of dead processes are taken over.
 struct StudyLock {
     path: PathBuf,
 }
 
 impl StudyLock {
     fn take(dir: &Path) -> Result<Self> {
-        let path = dir.join(".granum-study.lock");
+        Self::take_named(dir, ".granum-study.lock", "granum study")
+    }
+
+    fn take_named(dir: &Path, name: &str, what: &str) -> Result<Self> {
+        let path = dir.join(name);
         for _ in 0..2 {
             match fs::OpenOptions::new()
                 .write(true)
@@ -86,10 +93,10 @@ impl StudyLock {
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                     let pid = fs::read_to_string(&path).unwrap_or_default();
                     let pid = pid.trim();
-                    let alive = !pid.is_empty() && Path::new(&format!("/proc/{pid}")).exists();
+                    let alive = !pid.is_empty() && process_alive(pid);
                     if alive {
                         bail!(
-                            "{} is in use by another granum study (process {pid}, lock file {}); \
+                            "{} is in use by another {what} (process {pid}, lock file {}); \
                              wait for it to finish, or remove the lock file if that process is gone",
                             dir.display(),
                             path.display()
@@ -105,6 +112,20 @@ impl StudyLock {
             }
         }
         bail!("could not take the lock {}", path.display())
+    }
+}
+
+/// True when process `pid` exists and is not a zombie (a killed process
+/// whose parent is gone may linger as a zombie in a container without an
+/// init that reaps it).
+fn process_alive(pid: &str) -> bool {
+    match fs::read_to_string(format!("/proc/{pid}/stat")) {
+        // the state letter follows the parenthesised command name
+        Ok(stat) => stat
+            .rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().next())
+            .is_some_and(|state| state != "Z" && state != "X"),
+        Err(_) => false,
     }
 }
 

@@ -149,3 +149,30 @@ fn a_second_study_on_the_same_directory_is_refused() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("in use by another granum study"), "{err}");
 }
+
+#[test]
+fn a_point_held_by_a_live_process_is_not_run_twice() {
+    use granum_study::campaign::{Plan, Preset};
+    let tmp = tempfile::tempdir().unwrap();
+    let plan = Plan::new(Preset::Smoke);
+    let dirs = plan.write_point_dirs(tmp.path()).unwrap();
+    let dir = &dirs[0];
+    std::fs::write(
+        dir.join(".granum-point.lock"),
+        format!("{}\n", std::process::id()),
+    )
+    .unwrap();
+    let o = granum()
+        .args(["run-point"])
+        .arg(dir)
+        .args(["--preset", "smoke"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("in use by another granum run-point"), "{err}");
+    assert!(
+        !dir.join("checkpoint.bin").exists(),
+        "the point was started anyway"
+    );
+}
