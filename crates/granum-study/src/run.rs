@@ -144,6 +144,9 @@ pub enum RunOutcome {
 /// The contents of run.json.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
+    /// Layout version of run.json.
+    #[serde(default = "run_json_version")]
+    pub format_version: u32,
     pub granum_version: String,
     pub name: String,
     pub seed: u64,
@@ -161,6 +164,13 @@ pub struct RunSummary {
     /// Hex of the 64-bit digest over every position, velocity, angular
     /// velocity and spring at the end (bit-identity check).
     pub state_digest: String,
+}
+
+/// Current layout version of run.json.
+pub const RUN_JSON_VERSION: u32 = 1;
+
+fn run_json_version() -> u32 {
+    RUN_JSON_VERSION
 }
 
 /// Maps a validated scenario onto the cell's numbers.
@@ -403,6 +413,7 @@ pub fn run_cell(
     let obs = run.observables();
     let state = run.sim.state();
     let summary = RunSummary {
+        format_version: RUN_JSON_VERSION,
         granum_version: env!("CARGO_PKG_VERSION").into(),
         name: scenario.name.clone(),
         seed: scenario.seed,
