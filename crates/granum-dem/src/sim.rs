@@ -1078,6 +1078,7 @@ impl Simulation {
         let nw = walls.len();
         let n = pos.len();
         let out = &self.out;
+        let touching = &self.touching;
         let (p_start, i_start, i_list) = (&self.p_start, &self.i_start, &self.i_list);
         let sf = Shared::new(force);
         let st = Shared::new(torque);
@@ -1107,6 +1108,7 @@ impl Simulation {
                 species,
                 walls,
                 out,
+                touching,
                 i_list,
                 i_start,
                 p_start,
@@ -1363,6 +1365,7 @@ struct GatherInputs<'a> {
     species: &'a SpeciesTable,
     walls: &'a [FlatWall],
     out: &'a [PairOut],
+    touching: &'a [bool],
     i_list: &'a [u32],
     i_start: &'a [u32],
     p_start: &'a [u32],
@@ -1410,15 +1413,20 @@ fn gather_range<const KICK: bool>(
     );
     let (inv_mass, inv_inertia) = (&g.inv_mass[lo..lo + m], &g.inv_inertia[lo..lo + m]);
     let (spc, kind) = (&g.spc[lo..lo + m], &g.kind[lo..lo + m]);
-    let (out, i_list) = (g.out, g.i_list);
+    let (out, touching, i_list) = (g.out, g.touching, g.i_list);
     let mut flag = false;
     for j in 0..m {
         let mut fk = DVec3::ZERO;
         let mut tk = DVec3::ZERO;
+        // Slots where j is I lie all over `out`; the touching flags are one
+        // byte each, so testing them first saves loading the slots of pairs
+        // that do not touch (whose contribution is +0 and changes no bit).
         for &q in &i_list[i_start[j] as usize..i_start[j + 1] as usize] {
-            let o = &out[q as usize];
-            fk -= o.f;
-            tk += o.ti;
+            if touching[q as usize] {
+                let o = &out[q as usize];
+                fk -= o.f;
+                tk += o.ti;
+            }
         }
         for o in &out[p_start[j] as usize..p_start[j + 1] as usize] {
             fk += o.f;
