@@ -14,7 +14,7 @@ pub const FONT_FAMILY: &str = "sans-serif";
 
 /// DejaVu Sans (Debian fonts-dejavu-core; Bitstream Vera licence permits
 /// redistribution), shipped inside the binary so no system font is needed.
-static FONT_BYTES: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+static FONT_BYTES: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// Registers the bundled font under [`FONT_FAMILY`] (normal, bold, italic and
 /// oblique all map to it). Idempotent and thread safe; every drawing entry

@@ -739,7 +739,7 @@ fn decode_checkpoint(
     };
     let mut d = Decoder::new(&bytes);
     let saved = d.get_str().map_err(|e| st(e.into()))?;
-    if resolved.is_some_and(|r| !same_scenario(r, &saved)) {
+    if resolved.is_some_and(|r| !same_scenario(r, saved)) {
         return Err(RunError::Other(format!(
             "{}: the checkpoint belongs to a different scenario than {}; \
              resume with the run's own scenario.toml or start a new directory",

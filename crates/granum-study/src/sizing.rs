@@ -114,7 +114,7 @@ pub fn slurm_time(secs: u64) -> String {
 
 /// SLURM's `--mem` syntax for `mib` MiB: `G` when a whole number of GiB, else `M`.
 pub fn slurm_mem(mib: u64) -> String {
-    if mib % 1024 == 0 {
+    if mib.is_multiple_of(1024) {
         format!("{}G", mib / 1024)
     } else {
         format!("{mib}M")

@@ -210,8 +210,7 @@ fn a_checkpoint_matches_its_scenario_by_values_not_by_text() {
     };
     run_cell(dir.path(), &scn, &mut NoSampler, opts).unwrap();
     let err = run_cell(dir.path(), &other, &mut NoSampler, RunOptions::default())
-        .err()
-        .expect("another scenario is refused")
+        .expect_err("another scenario is refused")
         .to_string();
     assert!(err.contains("different scenario"), "{err}");
 }

@@ -75,8 +75,7 @@ fn a_damaged_sample_file_is_refused_with_the_record_named() {
     bytes[k] ^= 0x10;
     std::fs::write(&path, &bytes).unwrap();
     let err = coarse_grain_stored(&path, &settings)
-        .err()
-        .expect("damage detected")
+        .expect_err("damage detected")
         .to_string();
     assert!(
         err.contains("samples.bin") && err.contains("checksum"),
@@ -85,8 +84,7 @@ fn a_damaged_sample_file_is_refused_with_the_record_named() {
     bytes.truncate(k);
     std::fs::write(&path, &bytes).unwrap();
     let err = coarse_grain_stored(&path, &settings)
-        .err()
-        .expect("truncation detected")
+        .expect_err("truncation detected")
         .to_string();
     assert!(err.contains("truncated"), "{err}");
 }

@@ -116,8 +116,7 @@ fn damaged_checkpoints_fall_back_to_the_previous_good_one() {
         std::fs::write(dir.path().join(f), b).unwrap();
     }
     let err = run_cell(dir.path(), &scn, &mut NoSampler, RunOptions::default())
-        .err()
-        .expect("refused")
+        .expect_err("refused")
         .to_string();
     assert!(
         err.contains("checkpoint.prev.bin") || err.contains("checkpoint.bin"),
@@ -152,8 +151,7 @@ fn a_full_disk_stops_the_run_cleanly_and_it_resumes_elsewhere() {
     let _guard = Unmount(mnt.path());
     let dir = mnt.path().join("run");
     let err = run_cell(&dir, &scn, &mut NoSampler, RunOptions::default())
-        .err()
-        .expect("the disk fills up")
+        .expect_err("the disk fills up")
         .to_string();
     eprintln!("disk full: {err}");
     assert!(
@@ -185,8 +183,7 @@ fn a_numerical_blow_up_is_caught_with_step_particles_and_a_stable_dt() {
     scn.time.allow_unstable_dt = true;
     let dir = tempfile::tempdir().unwrap();
     let err = run_cell(dir.path(), &scn, &mut NoSampler, RunOptions::default())
-        .err()
-        .expect("an unstable step blows up")
+        .expect_err("an unstable step blows up")
         .to_string();
     eprintln!("blow-up: {err}");
     assert!(err.contains("step"), "{err}");
