@@ -62,7 +62,14 @@ pub struct CellSpec {
     pub max_settle_time: f64,
     /// Length of the shear stage.
     pub shear_time: f64,
+    /// Verlet skin of the pour stages (walls, fill), in units of d: the fast
+    /// fall moves spheres far between steps, and a wider skin rebuilds the
+    /// list less often.
     pub skin: f64,
+    /// Verlet skin of the shear stage: the bed moves little per step, and a
+    /// narrow skin keeps fewer candidate pairs (less memory traffic per step).
+    /// Results do not depend on either skin, bit for bit.
+    pub shear_skin: f64,
     pub threads: usize,
     pub seed: u64,
 }
@@ -92,6 +99,7 @@ impl CellSpec {
             max_settle_time: 2000.0,
             shear_time: 4000.0,
             skin: 0.2,
+            shear_skin: 0.1,
             threads: 1,
             seed: 1,
         }
@@ -136,7 +144,10 @@ impl CellSpec {
             c.max_overlap_fraction = POUR_OVERLAP_FRACTION;
         }
         c.gravity = DVec3::new(0.0, 0.0, -self.gravity);
-        c.skin = self.skin;
+        c.skin = match stage {
+            Stage::Shear | Stage::Done => self.shear_skin,
+            Stage::Walls | Stage::Fill => self.skin,
+        };
         c.threads = self.threads;
         c.allow_unstable_dt = self.allow_unstable_dt;
         // A flow particle caught in a hole of the rough bottom layer can be

@@ -272,6 +272,7 @@ pub fn cell_spec(s: &Scenario, threads: usize) -> CellSpec {
         max_settle_time: s.stages.fill_max_time,
         shear_time: s.stages.shear_time,
         skin: 0.2,
+        shear_skin: 0.1,
         threads,
         seed: s.seed,
     }
@@ -309,6 +310,7 @@ pub fn run_cell(
     let mut spec = cell_spec(scenario, opts.threads);
     if let Some(skin) = opts.skin {
         spec.skin = skin;
+        spec.shear_skin = skin;
     }
     let dt = spec.dt;
 
