@@ -1,0 +1,95 @@
+//! Run-time settings of a simulation ([`SimConfig`]) and the choice of pair
+//! kernel that follows from them and from the species table.
+
+use crate::domain::Domain;
+use crate::species::SpeciesTable;
+use glam::DVec3;
+
+/// Run-time settings of the engine.
+#[derive(Debug, Clone)]
+pub struct SimConfig {
+    pub dt: f64,
+    pub gravity: DVec3,
+    pub domain: Domain,
+    /// Verlet skin (absolute length). Results do not depend on it (the list
+    /// is complete either way); it trades list size (memory, distance tests)
+    /// against rebuilds. Default 0.1 (about 0.1 d in the study's units).
+    pub skin: f64,
+    /// Worker threads (1 = serial).
+    pub threads: usize,
+    /// Re-sort particles in cell order at each neighbour-list rebuild.
+    pub spatial_sort: bool,
+    /// Refuse a dt above t_c/5 unless this is set.
+    pub allow_unstable_dt: bool,
+    /// Stop when an overlap between two free particles exceeds this fraction
+    /// of the smaller radius.
+    pub max_overlap_fraction: f64,
+    /// The same for contacts with fixed particles and walls. A free particle
+    /// caught by prescribed wall motion can be squeezed deeply without any
+    /// numerical blow-up, so this limit is usually looser.
+    pub max_overlap_fraction_fixed: f64,
+    /// Evaluate touching particle pairs several at a time in SIMD lanes
+    /// ([`crate::law`]'s lane kernel, used when all species pairs share one
+    /// parameter set). Bit-identical to the one-pair-at-a-time kernel; off is
+    /// for testing that.
+    pub simd: bool,
+}
+
+impl SimConfig {
+    pub fn new(dt: f64, domain: Domain) -> Self {
+        Self {
+            dt,
+            gravity: DVec3::ZERO,
+            domain,
+            skin: 0.1,
+            threads: 1,
+            spatial_sort: true,
+            allow_unstable_dt: false,
+            max_overlap_fraction: 0.5,
+            max_overlap_fraction_fixed: 0.5,
+            simd: true,
+        }
+    }
+}
+
+/// The pair kernel in use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum KernelKind {
+    /// One pair at a time (the scalar kernel of [`super::kernel`]).
+    Scalar,
+    /// [`crate::law::lanes`] with portable lanes (targets other than x86_64).
+    #[cfg(not(target_arch = "x86_64"))]
+    Lanes,
+    /// [`crate::law::lanes`], compiled with AVX2 (4 f64 per register).
+    #[cfg(target_arch = "x86_64")]
+    LanesAvx2,
+}
+
+impl KernelKind {
+    /// The fastest lane kernel this CPU runs (the scalar kernel on x86_64
+    /// without AVX2).
+    pub(super) fn best_lanes() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                KernelKind::LanesAvx2
+            } else {
+                KernelKind::Scalar
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        KernelKind::Lanes
+    }
+}
+
+/// The parameters of every species pair when they are all equal.
+pub(super) fn uniform_params(species: &SpeciesTable) -> Option<crate::species::ContactParams> {
+    let n = species.len() as u16;
+    if n == 0 {
+        return None;
+    }
+    let first = *species.get(0, 0);
+    (0..n)
+        .all(|a| (0..n).all(|b| *species.get(a, b) == first))
+        .then_some(first)
+}

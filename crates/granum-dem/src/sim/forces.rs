@@ -1,0 +1,266 @@
+//! The force pass of a step: the pair kernel over chunks of contact slots
+//! (scalar or lanes), then per chunk of particles the wall contacts, the
+//! gather of the pair contributions in the order of the partner ids,
+//! gravity and the closing half kick, raising the check flags on the way.
+
+use super::config::KernelKind;
+use super::kernel::{pair_range, wall_kernel, PairInputs, PairOut, WallSlot};
+#[cfg(target_arch = "x86_64")]
+use super::lanes::lanes_range_avx2;
+#[cfg(not(target_arch = "x86_64"))]
+use super::lanes::lanes_range_plain;
+use super::parallel::{chunk_len, chunks, Shared, PAIR_CHUNK, PARTICLE_CHUNK};
+use super::store::Simulation;
+use crate::particles::{Kind, Particles};
+use crate::species::SpeciesTable;
+use crate::walls::FlatWall;
+use glam::DVec3;
+
+impl Simulation {
+    /// Zeroes and recomputes every force and torque; with `kick = Some(Δt/2)`
+    /// also applies the closing half kick to each particle right after its
+    /// gather. Returns true when a non-finite free particle or an overlap above
+    /// the smaller of the two limits may be present (then [`Self::check`] must
+    /// run); without the kick the finiteness is not tested.
+    pub(super) fn compute_forces(&mut self, kick: Option<f64>) -> bool {
+        let pool = self.pool.as_deref();
+        let dt = self.cfg.dt;
+        let img = self.cfg.domain.image();
+        let gravity = self.cfg.gravity;
+        let lim_min = self
+            .cfg
+            .max_overlap_fraction
+            .min(self.cfg.max_overlap_fraction_fixed);
+        let Particles {
+            pos,
+            vel,
+            omega,
+            force,
+            torque,
+            radius,
+            mass,
+            inv_mass,
+            inv_inertia,
+            species: spc,
+            kind,
+            ..
+        } = &mut self.particles;
+        let (pos, radius, mass, inv_mass, inv_inertia, spc, kind) = (
+            &*pos,
+            &*radius,
+            &*mass,
+            &*inv_mass,
+            &*inv_inertia,
+            &*spc,
+            &*kind,
+        );
+        let species = &self.species;
+        let walls = &self.walls;
+        // 1. pair forces into the slots
+        let overlap = {
+            let (vel, omega) = (&*vel, &*omega);
+            let pairs = &self.pairs;
+            let st = Shared::new(&mut self.touching);
+            let sh = Shared::new(&mut self.hist);
+            let so = Shared::new(&mut self.out);
+            let sc = Shared::new(&mut self.couple);
+            let inp = PairInputs {
+                pos,
+                vel,
+                omega,
+                radius,
+                img,
+                dt,
+                lim_min,
+            };
+            let uniform = self.uniform.as_ref();
+            let kernel = self.kernel;
+            let chunk = chunk_len(pairs.len(), self.cfg.threads, PAIR_CHUNK);
+            chunks(pool, pairs.len(), chunk, |lo, hi| {
+                // SAFETY: chunks are disjoint
+                let (t, h, o, c) = unsafe {
+                    (
+                        st.range(lo, hi),
+                        sh.range(lo, hi),
+                        so.range(lo, hi),
+                        sc.range(lo, hi),
+                    )
+                };
+                let pr = &pairs[lo..hi];
+                match (uniform, kernel) {
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: chosen only where the CPU has AVX2
+                    (Some(par), KernelKind::LanesAvx2) => unsafe {
+                        lanes_range_avx2(&inp, par, pr, t, h, o, c)
+                    },
+                    #[cfg(not(target_arch = "x86_64"))]
+                    (Some(par), KernelKind::Lanes) => lanes_range_plain(&inp, par, pr, t, h, o, c),
+                    (Some(par), _) => pair_range(&inp, |_, _| par, pr, t, h, o, c),
+                    (None, _) => {
+                        pair_range(&inp, |a, b| species.get(spc[a], spc[b]), pr, t, h, o, c)
+                    }
+                }
+            })
+        };
+        // 2. wall contacts, gather per particle, gravity, closing half kick
+        let nw = walls.len();
+        let n = pos.len();
+        let out = &self.out;
+        let touching = &self.touching;
+        let (p_start, i_start, i_list) = (&self.p_start, &self.i_start, &self.i_list);
+        let sf = Shared::new(force);
+        let st = Shared::new(torque);
+        let sv = Shared::new(vel);
+        let sw = Shared::new(omega);
+        let sws = Shared::new(&mut self.wall_slots);
+        let chunk = chunk_len(n, self.cfg.threads, PARTICLE_CHUNK);
+        let flags = chunks(pool, n, chunk, |lo, hi| {
+            // SAFETY: chunks are disjoint
+            let (force, torque, vel, omega, ws) = unsafe {
+                (
+                    sf.range(lo, hi),
+                    st.range(lo, hi),
+                    sv.range(lo, hi),
+                    sw.range(lo, hi),
+                    sws.range(lo * nw, hi * nw),
+                )
+            };
+            let g = GatherInputs {
+                pos,
+                radius,
+                mass,
+                inv_mass,
+                inv_inertia,
+                spc,
+                kind,
+                species,
+                walls,
+                out,
+                touching,
+                i_list,
+                i_start,
+                p_start,
+                gravity,
+                dt,
+                lim_min,
+            };
+            match kick {
+                Some(half) => gather_range::<true>(&g, lo, half, force, torque, vel, omega, ws),
+                None => gather_range::<false>(&g, lo, 0.0, force, torque, vel, omega, ws),
+            }
+        });
+        overlap | flags
+    }
+}
+
+/// Read-only inputs of the gather.
+struct GatherInputs<'a> {
+    pos: &'a [DVec3],
+    radius: &'a [f64],
+    mass: &'a [f64],
+    inv_mass: &'a [f64],
+    inv_inertia: &'a [f64],
+    spc: &'a [u16],
+    kind: &'a [Kind],
+    species: &'a SpeciesTable,
+    walls: &'a [FlatWall],
+    out: &'a [PairOut],
+    touching: &'a [bool],
+    i_list: &'a [u32],
+    i_start: &'a [u32],
+    p_start: &'a [u32],
+    gravity: DVec3,
+    dt: f64,
+    lim_min: f64,
+}
+
+/// True when all components are finite: x − x is +0 for a finite x and NaN
+/// otherwise, and a sum with a NaN is NaN.
+#[inline(always)]
+#[allow(clippy::eq_op)]
+fn all_finite(v: [DVec3; 3]) -> bool {
+    let d = |x: f64| x - x;
+    let s = (d(v[0].x) + d(v[0].y) + d(v[0].z))
+        + (d(v[1].x) + d(v[1].y) + d(v[1].z))
+        + (d(v[2].x) + d(v[2].y) + d(v[2].z));
+    s == 0.0
+}
+
+/// The gather of particles `lo..lo + force.len()`: pair contributions in the
+/// order of the partner ids, then walls, then gravity; with `KICK` also the
+/// closing half kick and the finiteness test. Returns the check flag.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn gather_range<const KICK: bool>(
+    g: &GatherInputs,
+    lo: usize,
+    half: f64,
+    force: &mut [DVec3],
+    torque: &mut [DVec3],
+    vel: &mut [DVec3],
+    omega: &mut [DVec3],
+    ws: &mut [WallSlot],
+) -> bool {
+    let nw = g.walls.len();
+    let m = force.len();
+    let (torque, vel, omega) = (&mut torque[..m], &mut vel[..m], &mut omega[..m]);
+    let i_start = &g.i_start[lo..lo + m + 1];
+    let p_start = &g.p_start[lo..lo + m + 1];
+    let (pos, radius, mass) = (
+        &g.pos[lo..lo + m],
+        &g.radius[lo..lo + m],
+        &g.mass[lo..lo + m],
+    );
+    let (inv_mass, inv_inertia) = (&g.inv_mass[lo..lo + m], &g.inv_inertia[lo..lo + m]);
+    let (spc, kind) = (&g.spc[lo..lo + m], &g.kind[lo..lo + m]);
+    let (out, touching, i_list) = (g.out, g.touching, g.i_list);
+    let mut flag = false;
+    for j in 0..m {
+        let mut fk = DVec3::ZERO;
+        let mut tk = DVec3::ZERO;
+        // Slots where j is I lie all over `out`; the touching flags are one
+        // byte each, so testing them first saves loading the slots of pairs
+        // that do not touch (whose contribution is +0 and changes no bit).
+        for &q in &i_list[i_start[j] as usize..i_start[j + 1] as usize] {
+            if touching[q as usize] {
+                let o = &out[q as usize];
+                fk -= o.f;
+                tk += o.ti;
+            }
+        }
+        for o in &out[p_start[j] as usize..p_start[j + 1] as usize] {
+            fk += o.f;
+            tk += o.tp;
+        }
+        let free = kind[j] == Kind::Free;
+        if free {
+            for (w, wall) in g.walls.iter().enumerate() {
+                let ws = &mut ws[j * nw + w];
+                wall_kernel(
+                    wall,
+                    g.species.get(spc[j], wall.species),
+                    pos[j],
+                    vel[j],
+                    omega[j],
+                    radius[j],
+                    g.dt,
+                    ws,
+                );
+                if ws.touching {
+                    fk += ws.f;
+                    tk += ws.tau;
+                    flag |= ws.delta / radius[j] > g.lim_min;
+                }
+            }
+            fk += mass[j] * g.gravity;
+        }
+        force[j] = fk;
+        torque[j] = tk;
+        if KICK && free {
+            vel[j] += fk * (inv_mass[j] * half);
+            omega[j] += tk * (inv_inertia[j] * half);
+            flag |= !all_finite([pos[j], vel[j], omega[j]]);
+        }
+    }
+    flag
+}

@@ -1,0 +1,329 @@
+//! The lane driver of the pair kernel, used when every species pair has the
+//! same parameters: per range of slots, a distance pass that compacts the
+//! touching pairs, then the contact law on [`W`] of them at a time in SIMD
+//! lanes ([`crate::law::lanes`]). It does the same operations as the scalar
+//! kernel, so it gives the same bits.
+
+use super::kernel::{PairInputs, PairOut};
+use crate::law::lanes::W;
+use crate::law::{self, History};
+use glam::DVec3;
+
+/// Pairs per sub-range of the two-pass lane kernel (its buffers stay in L1).
+const SUB: usize = 256;
+
+/// The touching pairs of a sub-range, found by the distance pass (struct of
+/// arrays, so that a batch of [`W`] is read with vector loads).
+struct Touching {
+    slot: [usize; SUB + W],
+    a: [usize; SUB + W],
+    b: [usize; SUB + W],
+    bx: [f64; SUB + W],
+    by: [f64; SUB + W],
+    bz: [f64; SUB + W],
+    r2: [f64; SUB + W],
+}
+
+/// One batch of [`W`] touching pairs (entries `g..g + W` of a [`Touching`]).
+struct Batch<'a> {
+    /// Lanes to store (the others are padding).
+    n: usize,
+    slot: &'a [usize; W],
+    a: &'a [usize; W],
+    b: &'a [usize; W],
+    bx: &'a [f64; W],
+    by: &'a [f64; W],
+    bz: &'a [f64; W],
+    r2: &'a [f64; W],
+}
+
+/// [`lanes_range`] compiled with AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn lanes_range_avx2(
+    inp: &PairInputs,
+    par: &crate::species::ContactParams,
+    pairs: &[[u32; 2]],
+    touching: &mut [bool],
+    hist: &mut [History],
+    out: &mut [PairOut],
+    couple: &mut [DVec3],
+) -> bool {
+    lanes_range(inp, par, pairs, touching, hist, out, couple)
+}
+
+/// [`lanes_range`] with portable lanes.
+#[cfg(not(target_arch = "x86_64"))]
+pub(super) fn lanes_range_plain(
+    inp: &PairInputs,
+    par: &crate::species::ContactParams,
+    pairs: &[[u32; 2]],
+    touching: &mut [bool],
+    hist: &mut [History],
+    out: &mut [PairOut],
+    couple: &mut [DVec3],
+) -> bool {
+    lanes_range(inp, par, pairs, touching, hist, out, couple)
+}
+
+/// Like [`pair_range`](super::kernel::pair_range) with one parameter set: the distance test per pair,
+/// then the touching pairs [`W`] at a time through [`law::lanes`]. Same
+/// results, bit for bit, as [`pair_kernel`](super::kernel::pair_kernel).
+#[inline(always)]
+fn lanes_range(
+    inp: &PairInputs,
+    par: &crate::species::ContactParams,
+    pairs: &[[u32; 2]],
+    touching: &mut [bool],
+    hist: &mut [History],
+    out: &mut [PairOut],
+    couple: &mut [DVec3],
+) -> bool {
+    // the lane kernel indexes without bounds checks: every particle index is
+    // checked against `pos` in pass 1, every slot is below `pairs.len()`
+    let np = inp.pos.len();
+    assert!(inp.vel.len() == np && inp.omega.len() == np && inp.radius.len() == np);
+    let m = pairs.len();
+    assert!(touching.len() == m && hist.len() == m && out.len() == m && couple.len() == m);
+    let (img_len, img_half) = inp.img.parts();
+    let mut flag = false;
+    let mut buf = Touching {
+        slot: [0; SUB + W],
+        a: [0; SUB + W],
+        b: [0; SUB + W],
+        bx: [0.0; SUB + W],
+        by: [0.0; SUB + W],
+        bz: [0.0; SUB + W],
+        r2: [0.0; SUB + W],
+    };
+    let mut lo = 0;
+    while lo < pairs.len() {
+        let hi = (lo + SUB).min(pairs.len());
+        // pass 1: the distance test of every pair; touching pairs are appended
+        // without a branch
+        let mut cnt = 0;
+        let mut j = lo;
+        // four pairs at a time: the same operations as `MinImage::apply`,
+        // `length_squared` and the test below, per lane
+        while j + W <= hi {
+            use law::lanes::{F, V};
+            let ia: [usize; W] = std::array::from_fn(|l| pairs[j + l][0] as usize);
+            let ib: [usize; W] = std::array::from_fn(|l| pairs[j + l][1] as usize);
+            assert!(ia.iter().chain(&ib).all(|&k| k < np));
+            // SAFETY: indices checked against `pos`, which `radius` matches
+            let (xa, xb, ra, rb) = unsafe {
+                let p3 = |k: usize| inp.pos.as_ptr().add(k) as *const f64;
+                let r = |k: usize| *inp.radius.get_unchecked(k);
+                (
+                    law::lanes::load3(ia.map(p3)),
+                    law::lanes::load3(ib.map(p3)),
+                    F::from_array(ia.map(r)),
+                    F::from_array(ib.map(r)),
+                )
+            };
+            let d = xa - xb;
+            let wrap = |d: F, len: f64, half: f64| {
+                let (len, half) = (F::splat(len), F::splat(half));
+                let up = d.gt(half);
+                let down = d.lt(-half);
+                up.select(d - len, down.select(d + len, d))
+            };
+            let branch = V {
+                x: wrap(d.x, img_len.x, img_half.x),
+                y: wrap(d.y, img_len.y, img_half.y),
+                z: wrap(d.z, img_len.z, img_half.z),
+            };
+            let r2 = branch.length_squared();
+            let sum = ra + rb;
+            let touch = r2.nge(sum * sum).bits();
+            let (bx, by, bz, r2) = (
+                branch.x.to_array(),
+                branch.y.to_array(),
+                branch.z.to_array(),
+                r2.to_array(),
+            );
+            for l in 0..W {
+                let t = (touch >> l) & 1 != 0;
+                let q = j + l;
+                let was = touching[q];
+                if std::hint::black_box(was as u8 & !t as u8) != 0 {
+                    hist[q] = History::ZERO;
+                    out[q] = PairOut::default();
+                }
+                touching[q] = t;
+                buf.slot[cnt] = q;
+                buf.a[cnt] = ia[l];
+                buf.b[cnt] = ib[l];
+                buf.bx[cnt] = bx[l];
+                buf.by[cnt] = by[l];
+                buf.bz[cnt] = bz[l];
+                buf.r2[cnt] = r2[l];
+                cnt += t as usize;
+            }
+            j += W;
+        }
+        for j in j..hi {
+            let [a, b] = pairs[j];
+            let (a, b) = (a as usize, b as usize);
+            let branch = inp.img.apply(inp.pos[a] - inp.pos[b]);
+            let r2 = branch.length_squared();
+            let sum = inp.radius[a] + inp.radius[b];
+            // as the scalar kernel's `if r2 >= sum * sum` (NaN counts as touching)
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            let touch = !(r2 >= sum * sum);
+            // one rarely taken branch (a pair that just separated), not two
+            // data-dependent ones
+            let was = touching[j];
+            if std::hint::black_box(was as u8 & !touch as u8) != 0 {
+                hist[j] = History::ZERO;
+                out[j] = PairOut::default();
+            }
+            touching[j] = touch;
+            buf.slot[cnt] = j;
+            buf.a[cnt] = a;
+            buf.b[cnt] = b;
+            buf.bx[cnt] = branch.x;
+            buf.by[cnt] = branch.y;
+            buf.bz[cnt] = branch.z;
+            buf.r2[cnt] = r2;
+            cnt += touch as usize;
+        }
+        // pad the last batch with copies of its first lane (evaluated, never stored)
+        let full = cnt - cnt % W;
+        if full < cnt {
+            for l in cnt..full + W {
+                buf.slot[l] = buf.slot[full];
+                buf.a[l] = buf.a[full];
+                buf.b[l] = buf.b[full];
+                buf.bx[l] = buf.bx[full];
+                buf.by[l] = buf.by[full];
+                buf.bz[l] = buf.bz[full];
+                buf.r2[l] = buf.r2[full];
+            }
+        }
+        // pass 2: the law, W touching pairs at a time
+        let mut g = 0;
+        while g < cnt {
+            #[inline(always)]
+            fn win<T>(x: &[T; SUB + W], g: usize) -> &[T; W] {
+                x[g..g + W].try_into().unwrap()
+            }
+            let w = |x| win(x, g);
+            let wf = |x| win(x, g);
+            let bt = Batch {
+                n: (cnt - g).min(W),
+                slot: w(&buf.slot),
+                a: w(&buf.a),
+                b: w(&buf.b),
+                bx: wf(&buf.bx),
+                by: wf(&buf.by),
+                bz: wf(&buf.bz),
+                r2: wf(&buf.r2),
+            };
+            // SAFETY: see the assertions above
+            flag |= unsafe { lanes_batch(inp, par, &bt, hist, out, couple) };
+            g += W;
+        }
+        lo = hi;
+    }
+    flag
+}
+
+/// # Safety
+/// Every `bt.a`, `bt.b` must be below the length of `inp.vel`, `inp.omega` and
+/// `inp.radius`, every `bt.slot` below the lengths of `hist`, `out` and `couple`.
+///
+/// [`pair_kernel`](super::kernel::pair_kernel) for the touching pairs of a batch, one per lane; stores
+/// lanes `0..bt.n`.
+#[inline(always)]
+unsafe fn lanes_batch(
+    inp: &PairInputs,
+    par: &crate::species::ContactParams,
+    bt: &Batch,
+    hist: &mut [History],
+    out: &mut [PairOut],
+    couple: &mut [DVec3],
+) -> bool {
+    use law::lanes::{HistLanes, KinLanes, F, V};
+    /// `DVec3` is three consecutive f64 (`repr(C)`).
+    #[inline(always)]
+    fn f64s(v: &DVec3) -> *const f64 {
+        v as *const DVec3 as *const f64
+    }
+    #[inline(always)]
+    unsafe fn load3(v: &[DVec3], idx: &[usize; W]) -> V {
+        let e = |l: usize| f64s(v.get_unchecked(idx[l]));
+        law::lanes::load3([e(0), e(1), e(2), e(3)])
+    }
+    #[inline(always)]
+    unsafe fn load1(v: &[f64], idx: &[usize; W]) -> F {
+        let e = |l: usize| *v.get_unchecked(idx[l]);
+        F::from_array([e(0), e(1), e(2), e(3)])
+    }
+    let ra = load1(inp.radius, bt.a);
+    let rb = load1(inp.radius, bt.b);
+    let branch = V {
+        x: F::from_array(*bt.bx),
+        y: F::from_array(*bt.by),
+        z: F::from_array(*bt.bz),
+    };
+    let sum = ra + rb;
+    let r = F::from_array(*bt.r2).sqrt();
+    let n = branch.div_s(r);
+    let delta = sum - r;
+    let half = F::splat(0.5);
+    let l_p = V::scaled(-(ra - half * delta), n);
+    let l_i = V::scaled(rb - half * delta, n);
+    let (va, vb) = (load3(inp.vel, bt.a), load3(inp.vel, bt.b));
+    let (wa, wb) = (load3(inp.omega, bt.a), load3(inp.omega, bt.b));
+    let v_rel = (va + wa.cross(l_p)) - (vb + wb.cross(l_i));
+    let v_n = v_rel.dot(n);
+    let kin = KinLanes {
+        n,
+        r_pi: r,
+        delta,
+        d_eff: F::splat(2.0) * ra * rb / sum,
+        v_n,
+        v_t: v_rel - V::scaled(v_n, n),
+        dv: va - vb,
+        w_rel: wa - wb,
+    };
+    let mut h = {
+        let hs: [&History; W] = [
+            hist.get_unchecked(bt.slot[0]),
+            hist.get_unchecked(bt.slot[1]),
+            hist.get_unchecked(bt.slot[2]),
+            hist.get_unchecked(bt.slot[3]),
+        ];
+        HistLanes {
+            sliding: law::lanes::load3(hs.map(|h| f64s(&h.sliding))),
+            rolling: law::lanes::load3(hs.map(|h| f64s(&h.rolling))),
+            torsion: law::lanes::load3(hs.map(|h| f64s(&h.torsion))),
+        }
+    };
+    let (force, cpl) = law::lanes::evaluate(par, &kin, &mut h, inp.dt);
+    let tp = cpl + l_p.cross(force);
+    let ti = -cpl - l_i.cross(force);
+    let flag = (delta / ra.min(rb)).gt(F::splat(inp.lim_min)).any();
+    // lanes 0..n to the slots (pointers to lanes >= n are never written)
+    let slot = |l: usize| bt.slot[l];
+    let dst = |f: &dyn Fn(usize) -> *mut f64| [f(0), f(1), f(2), f(3)];
+    let outp = out.as_mut_ptr();
+    let cplp = couple.as_mut_ptr();
+    let histp = hist.as_mut_ptr();
+    let n = bt.n;
+    use std::ptr::addr_of_mut;
+    let f3 = |p: *mut DVec3| p as *mut f64;
+    law::lanes::store3(force, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).f))), n);
+    law::lanes::store3(tp, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).tp))), n);
+    law::lanes::store3(ti, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).ti))), n);
+    law::lanes::store3(cpl, dst(&|l| f3(cplp.add(slot(l)))), n);
+    let hp = |l: usize| histp.add(slot(l));
+    law::lanes::store3(h.sliding, dst(&|l| f3(addr_of_mut!((*hp(l)).sliding))), n);
+    law::lanes::store3(h.rolling, dst(&|l| f3(addr_of_mut!((*hp(l)).rolling))), n);
+    law::lanes::store3(h.torsion, dst(&|l| f3(addr_of_mut!((*hp(l)).torsion))), n);
+    flag
+}

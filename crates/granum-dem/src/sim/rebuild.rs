@@ -1,0 +1,235 @@
+//! The Verlet-list rebuild: the optional spatial sort, the new list, the
+//! contact slots sorted by P then by the id of I, the springs of touching
+//! pairs carried over by particle id, and the per-particle gather lists.
+
+use super::kernel::PairOut;
+use super::parallel::{chunk_len, chunks, Shared, PAIR_CHUNK, PARTICLE_CHUNK};
+use super::store::Simulation;
+use crate::law::History;
+use crate::neighbor::NeighborList;
+use glam::DVec3;
+
+impl Simulation {
+    /// Rebuilds the Verlet list (after an optional spatial sort) and carries the
+    /// springs of every touching pair over by id.
+    pub(super) fn rebuild(&mut self) {
+        // remember the springs by ids
+        let old: Vec<(u32, u32, History)> = {
+            let p = &self.particles;
+            self.pairs
+                .iter()
+                .zip(&self.touching)
+                .zip(&self.hist)
+                .filter(|((_, &t), _)| t)
+                .map(|((&[a, b], _), h)| (p.id[a as usize], p.id[b as usize], *h))
+                .collect()
+        };
+        if self.cfg.spatial_sort {
+            let order = NeighborList::cell_order(&self.particles, &self.cfg.domain, self.cfg.skin);
+            let nw = self.walls.len();
+            if nw > 0 {
+                let mut ws = Vec::with_capacity(self.wall_slots.len());
+                for &o in &order {
+                    ws.extend_from_slice(&self.wall_slots[o * nw..(o + 1) * nw]);
+                }
+                self.wall_slots = ws;
+            }
+            self.particles.permute(&order);
+        }
+        self.nlist
+            .build_par(&self.particles, &self.cfg.domain, self.pool.as_deref());
+        let p = &self.particles;
+        let n = p.len();
+        // the list's own copy is not kept (the slots hold the pairs)
+        let built = std::mem::take(&mut self.nlist.pairs);
+        let m = built.len();
+        // slot order: by P index (counting sort), then by the id of I
+        let mut p_start = vec![0u32; n + 1];
+        for &[a, _] in &built {
+            p_start[a as usize + 1] += 1;
+        }
+        for k in 0..n {
+            p_start[k + 1] += p_start[k];
+        }
+        let mut order = vec![0u32; m];
+        {
+            let mut fill = p_start.clone();
+            for (t, &[a, _]) in built.iter().enumerate() {
+                order[fill[a as usize] as usize] = t as u32;
+                fill[a as usize] += 1;
+            }
+        }
+        let pool = self.pool.as_deref();
+        let pchunk = chunk_len(n, self.cfg.threads, PARTICLE_CHUNK);
+        {
+            let so = Shared::new(&mut order);
+            let (p_start, built) = (&p_start, &built);
+            chunks(pool, n, pchunk, |lo, hi| {
+                // SAFETY: the runs of disjoint particle ranges are disjoint
+                let run = unsafe { so.range(p_start[lo] as usize, p_start[hi] as usize) };
+                let base = p_start[lo] as usize;
+                for k in lo..hi {
+                    run[p_start[k] as usize - base..p_start[k + 1] as usize - base]
+                        .sort_unstable_by_key(|&t| p.id[built[t as usize][1] as usize]);
+                }
+                false
+            });
+        }
+        refill(&mut self.pairs, m, [0, 0]);
+        for (k, &t) in order.iter().enumerate() {
+            self.pairs[k] = built[t as usize];
+        }
+        refill(&mut self.view, m, 0);
+        for (k, &t) in order.iter().enumerate() {
+            self.view[t as usize] = k as u32;
+        }
+        drop(order);
+        drop(built);
+        let pairs = &self.pairs;
+        {
+            // fresh contact storage (all zero), filled in parallel
+            keep_len(&mut self.touching, m);
+            keep_len(&mut self.hist, m);
+            keep_len(&mut self.out, m);
+            keep_len(&mut self.couple, m);
+            let (st, sh) = (Shared::new(&mut self.touching), Shared::new(&mut self.hist));
+            let (so, sc) = (Shared::new(&mut self.out), Shared::new(&mut self.couple));
+            chunks(pool, m, 4 * PAIR_CHUNK, |lo, hi| {
+                // SAFETY: chunks are disjoint
+                unsafe {
+                    st.range(lo, hi).fill(false);
+                    sh.range(lo, hi).fill(History::ZERO);
+                    so.range(lo, hi).fill(PairOut::default());
+                    sc.range(lo, hi).fill(DVec3::ZERO);
+                }
+                false
+            });
+        }
+        // carry the old springs over: find P by id, then I by id in P's run
+        if !old.is_empty() {
+            let (index_of, unique) = IdIndex::new(&p.id);
+            let (sh, st) = (Shared::new(&mut self.hist), Shared::new(&mut self.touching));
+            let p_start = &p_start;
+            let ochunk = chunk_len(old.len(), self.cfg.threads, 4 * PARTICLE_CHUNK);
+            // with repeated ids two springs could land in one slot: then serially
+            let pool = if unique { pool } else { None };
+            chunks(pool, old.len(), ochunk, |lo, hi| {
+                for &(id_p, id_i, h) in &old[lo..hi] {
+                    let Some(a) = index_of.get(id_p) else {
+                        continue;
+                    };
+                    let run = p_start[a] as usize..p_start[a + 1] as usize;
+                    if let Some(k) = run.clone().find(|&k| p.id[pairs[k][1] as usize] == id_i) {
+                        // SAFETY: with unique ids each spring goes to its own slot;
+                        // otherwise this runs on one thread
+                        unsafe {
+                            *sh.at(k) = h;
+                            *st.at(k) = true;
+                        }
+                    }
+                }
+                false
+            });
+        }
+        // gather lists: P runs are contiguous; I lists sorted by the id of P
+        let mut i_start = vec![0u32; n + 1];
+        for &[_, b] in pairs {
+            i_start[b as usize + 1] += 1;
+        }
+        for k in 0..n {
+            i_start[k + 1] += i_start[k];
+        }
+        let mut fill = i_start.clone();
+        let mut i_list = vec![0u32; m];
+        for (k, &[_, b]) in pairs.iter().enumerate() {
+            i_list[fill[b as usize] as usize] = k as u32;
+            fill[b as usize] += 1;
+        }
+        {
+            let sl = Shared::new(&mut i_list);
+            let i_start = &i_start;
+            chunks(pool, n, pchunk, |lo, hi| {
+                // SAFETY: the segments of disjoint particle ranges are disjoint
+                let segs = unsafe { sl.range(i_start[lo] as usize, i_start[hi] as usize) };
+                let base = i_start[lo] as usize;
+                for k in lo..hi {
+                    segs[i_start[k] as usize - base..i_start[k + 1] as usize - base]
+                        .sort_unstable_by_key(|&q| p.id[pairs[q as usize][0] as usize]);
+                }
+                false
+            });
+        }
+        self.p_start = p_start;
+        self.i_start = i_start;
+        self.i_list = i_list;
+    }
+}
+
+/// Sets `v` to `m` copies of `x` with a capacity close to `m` (a list that
+/// grows by a few pairs must not double its arrays).
+fn refill<T: Clone>(v: &mut Vec<T>, m: usize, x: T) {
+    v.clear();
+    if v.capacity() < m || v.capacity() > m + m / 4 + 64 {
+        *v = Vec::new();
+        v.reserve_exact(m + m / 16);
+    }
+    v.resize(m, x);
+}
+
+/// Gives `v` length `m` with a capacity close to `m` (as [`refill`]); the
+/// contents are to be overwritten by the caller (only elements beyond the old
+/// length are written here).
+fn keep_len<T: Clone + Default>(v: &mut Vec<T>, m: usize) {
+    if v.capacity() < m || v.capacity() > m + m / 4 + 64 {
+        *v = Vec::new();
+        v.reserve_exact(m + m / 16);
+    }
+    v.resize(m, T::default());
+}
+
+/// Particle index by id: a table when the ids are dense enough, else a
+/// sorted list.
+enum IdIndex {
+    Table(Vec<u32>),
+    Sorted(Vec<(u32, u32)>),
+}
+
+impl IdIndex {
+    /// The index, and whether the ids are unique (they are unless a caller
+    /// built `Particles` by hand with repeated ids).
+    fn new(ids: &[u32]) -> (Self, bool) {
+        let max = ids.iter().copied().max().unwrap_or(0) as usize;
+        if max <= 4 * ids.len() + 1024 {
+            let mut t = vec![u32::MAX; max + 1];
+            let mut unique = true;
+            for (k, &id) in ids.iter().enumerate() {
+                unique &= t[id as usize] == u32::MAX;
+                t[id as usize] = k as u32;
+            }
+            (IdIndex::Table(t), unique)
+        } else {
+            let mut v: Vec<(u32, u32)> = ids
+                .iter()
+                .enumerate()
+                .map(|(k, &id)| (id, k as u32))
+                .collect();
+            v.sort_unstable();
+            let unique = v.windows(2).all(|w| w[0].0 != w[1].0);
+            (IdIndex::Sorted(v), unique)
+        }
+    }
+
+    fn get(&self, id: u32) -> Option<usize> {
+        match self {
+            IdIndex::Table(t) => t
+                .get(id as usize)
+                .copied()
+                .filter(|&k| k != u32::MAX)
+                .map(|k| k as usize),
+            IdIndex::Sorted(v) => v
+                .binary_search_by_key(&id, |e| e.0)
+                .ok()
+                .map(|i| v[i].1 as usize),
+        }
+    }
+}

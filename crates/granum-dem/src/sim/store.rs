@@ -1,0 +1,75 @@
+//! The [`Simulation`] struct: settings, particles, walls, the Verlet list and
+//! the contact storage that the phases of a step read and write (each phase
+//! adds its methods in its own module), and the phase timings.
+
+use super::config::{KernelKind, SimConfig};
+use super::kernel::{PairOut, WallSlot};
+use crate::law::History;
+use crate::neighbor::NeighborList;
+use crate::particles::Particles;
+use crate::species::SpeciesTable;
+use crate::timestep::StepLimit;
+use crate::walls::FlatWall;
+use glam::DVec3;
+use std::sync::Arc;
+
+/// A DEM simulation of spheres.
+///
+/// Contact storage is a struct of arrays over the candidate pairs of the
+/// Verlet list, one slot per pair: the pair (P, I), the springs and a touching
+/// flag (read and written by the pair kernel), the gather inputs (`PairOut`)
+/// and the couple (written only, for
+/// [`ContactView`](crate::sim::ContactView)). Slots are sorted by the index of
+/// P, then by the id of I, so the pairs where a particle is P are one
+/// contiguous run, already in the order of the gather; `view` keeps the
+/// order in which the list was built, which is the order of
+/// [`Simulation::for_each_contact`].
+pub struct Simulation {
+    pub(super) cfg: SimConfig,
+    pub(super) particles: Particles,
+    pub(super) species: SpeciesTable,
+    /// The parameters of every species pair when they are all the same (hoisted
+    /// out of the pair kernel).
+    pub(super) uniform: Option<crate::species::ContactParams>,
+    pub(super) walls: Vec<FlatWall>,
+    /// Which pair kernel runs (lanes need `uniform`).
+    pub(super) kernel: KernelKind,
+    pub(super) nlist: NeighborList,
+    /// (P, I) per slot.
+    pub(super) pairs: Vec<[u32; 2]>,
+    /// Slot of the t-th pair in list (build) order.
+    pub(super) view: Vec<u32>,
+    pub(super) touching: Vec<bool>,
+    pub(super) hist: Vec<History>,
+    pub(super) out: Vec<PairOut>,
+    pub(super) couple: Vec<DVec3>,
+    pub(super) wall_slots: Vec<WallSlot>,
+    /// The gather of particle k adds, in the order of the partner ids (P has
+    /// the lower id): the slots where k is I, `i_list[i_start[k]..i_start[k + 1]]`
+    /// (sorted by the id of P), then the slots where k is P,
+    /// `p_start[k]..p_start[k + 1]`.
+    pub(super) p_start: Vec<u32>,
+    pub(super) i_start: Vec<u32>,
+    pub(super) i_list: Vec<u32>,
+    pub(super) time: f64,
+    pub(super) step: u64,
+    pub(super) forces_ready: bool,
+    pub(super) pool: Option<Arc<rayon::ThreadPool>>,
+    pub(super) step_limit: StepLimit,
+    pub(super) timings: Timings,
+}
+
+/// Wall-clock seconds spent per phase since the simulation was created.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timings {
+    /// Pair forces, wall contacts, the per-particle gather and the closing
+    /// half kick (fused with the gather).
+    pub forces: f64,
+    /// Verlet-list rebuilds (including spatial sorting and spring carry-over).
+    pub neighbor: f64,
+    /// The opening half kick and drift (with the displacement test of the list).
+    pub integrate: f64,
+    /// NaN and overlap checks (flags raised by the force pass; the full scan
+    /// runs only when one is raised).
+    pub checks: f64,
+}
