@@ -73,12 +73,19 @@ pub fn layered_packing(n: usize, seed: u64) -> (Particles, Domain) {
 /// Result of one timed run.
 #[derive(Debug, Clone, Copy)]
 pub struct BenchResult {
+    /// Worker threads of the simulation.
     pub threads: usize,
+    /// Number of particles.
     pub particles: usize,
+    /// Steps timed.
     pub steps: u64,
+    /// Wall-clock seconds of the timed steps.
     pub seconds: f64,
+    /// Particles times steps per wall-clock second.
     pub particle_steps_per_s: f64,
+    /// Contacts per free particle after the timed steps.
     pub contacts_per_particle: f64,
+    /// Neighbour-list builds during the timed steps.
     pub neighbor_builds: u64,
 }
 

@@ -13,15 +13,21 @@ pub use crate::timestep::{
 /// A snapshot of global quantities.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Diagnostics {
+    /// Simulated time.
     pub time: f64,
+    /// Steps done.
     pub step: u64,
     /// Σ ½ m v² over free particles.
     pub e_kin_trans: f64,
     /// Σ ½ I ω² over free particles.
     pub e_kin_rot: f64,
+    /// Σ ½ k_n δ² over contacts.
     pub e_el_normal: f64,
+    /// Σ ½ k_s |ξ_s|² over contacts.
     pub e_el_sliding: f64,
+    /// Σ ½ k_r |ξ_r|² over contacts.
     pub e_el_rolling: f64,
+    /// Σ ½ k_t |ξ_o|² over contacts.
     pub e_el_torsion: f64,
     /// Active contacts (pairs + walls).
     pub contacts: usize,

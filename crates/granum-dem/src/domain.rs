@@ -9,8 +9,11 @@ use glam::DVec3;
 /// Box bounds and periodicity.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Domain {
+    /// Lower corner (the start of the period on periodic axes).
     pub lo: DVec3,
+    /// Upper corner (the end of the period on periodic axes).
     pub hi: DVec3,
+    /// Whether each axis (x, y, z) is periodic.
     pub periodic: [bool; 3],
 }
 

@@ -11,9 +11,13 @@ pub enum DemError {
          the largest allowed step is {max_dt:.6e} (t_c/5); override only if you know why"
     )]
     UnstableTimeStep {
+        /// The time step asked for.
         dt: f64,
+        /// The shortest collision time.
         tc: f64,
+        /// The largest allowed step, t_c/5.
         max_dt: f64,
+        /// Which bodies and mode have the shortest collision time.
         what: String,
     },
     /// A particle position, velocity or force is not finite.
@@ -22,10 +26,15 @@ pub enum DemError {
          (velocity {vel:?}); reduce the time step (largest stable: {suggested_dt:.3e})"
     )]
     NonFinite {
+        /// The step after which the state was checked.
         step: u64,
+        /// Id of the first non-finite free particle.
         id: u32,
+        /// Its position.
         pos: [f64; 3],
+        /// Its velocity.
         vel: [f64; 3],
+        /// The largest stable time step, t_c/5.
         suggested_dt: f64,
     },
     /// Two bodies overlap by more than the allowed fraction of the smaller radius.
@@ -35,13 +44,21 @@ pub enum DemError {
          (largest stable: {suggested_dt:.3e})"
     )]
     ExcessiveOverlap {
+        /// The step after which the state was checked.
         step: u64,
+        /// The particle P of the contact, by id.
         a: String,
+        /// The other body: a particle by id, or a wall by index.
         b: String,
+        /// The overlap δ.
         overlap: f64,
+        /// The allowed overlap as a fraction of the smaller radius.
         limit: f64,
+        /// Position of P.
         pos_a: [f64; 3],
+        /// Position of the other particle, or the contact point for a wall.
         pos_b: [f64; 3],
+        /// The largest stable time step, t_c/5.
         suggested_dt: f64,
     },
     /// The mechanical energy of an undriven system grew: a numerical instability.
@@ -52,12 +69,19 @@ pub enum DemError {
          stable: {suggested_dt:.3e})"
     )]
     EnergyGrowth {
+        /// The step at which the growth was found.
         step: u64,
+        /// The lowest mechanical energy seen before.
         floor: f64,
+        /// The mechanical energy at `step`.
         energy: f64,
+        /// Id of the fastest free particle.
         id: u32,
+        /// Its position.
         pos: [f64; 3],
+        /// Its velocity.
         vel: [f64; 3],
+        /// The largest stable time step, t_c/5.
         suggested_dt: f64,
     },
     /// Invalid set-up (parameters, sizes, species).

@@ -19,6 +19,7 @@
 //! gathered per particle in an order fixed by particle ids, so results are
 //! bit-identical for any number of threads and any spatial ordering.
 
+#![warn(missing_docs)]
 // Errors carry the step, particle ids and positions a user needs; they are
 // built only when a run stops, so their size costs nothing in the hot path.
 #![allow(clippy::result_large_err)]

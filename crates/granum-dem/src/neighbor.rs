@@ -4,13 +4,13 @@
 //! `|x_a − x_b| < R_a + R_b + skin` (minimum image on periodic axes), so the
 //! test is polydisperse-safe. The list stays valid as long as no two
 //! particles together have moved the skin since the last build, so the
-//! simulation (`sim.rs`, `kick_drift`) rebuilds when the two largest
-//! displacements since the last build add up to the skin; a per-particle
-//! half-skin test during the drift only decides when those two are looked
-//! up (docs/physics.md §2.1). Cells are at least `2 R_max + skin` wide; on
-//! periodic axes the cell count divides the period, on open axes the grid
-//! covers the particles' bounding box. Pairs of two fixed particles are never
-//! listed.
+//! simulation's drift (`sim/integrate.rs`) asks for a rebuild when the two
+//! largest displacements since the last build add up to the skin; a
+//! per-particle half-skin test during the drift only decides when those two
+//! are looked up (docs/physics.md §2.1). Cells are at least `2 R_max + skin`
+//! wide; on periodic axes the cell count divides the period, on open axes the
+//! grid covers the particles' bounding box. Pairs of two fixed particles are
+//! never listed.
 
 use crate::domain::Domain;
 use crate::particles::{Kind, Particles};
@@ -19,9 +19,13 @@ use glam::DVec3;
 /// Cell grid for one build.
 #[derive(Debug, Clone, Default)]
 pub struct CellGrid {
+    /// Lower corner of cell (0, 0, 0).
     pub origin: DVec3,
+    /// Cell edge length per axis.
     pub size: DVec3,
+    /// Number of cells per axis.
     pub n: [usize; 3],
+    /// Periodic axes (those of the domain).
     pub periodic: [bool; 3],
 }
 
@@ -80,6 +84,7 @@ impl CellGrid {
         self.n[0] * self.n[1] * self.n[2]
     }
 
+    /// True when the grid has no cells.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -224,6 +229,7 @@ impl Cells<'_> {
 /// A Verlet list of candidate pairs, `p` having the lower particle id.
 #[derive(Debug, Clone, Default)]
 pub struct NeighborList {
+    /// Pairs are listed while their surface gap is below this length.
     pub skin: f64,
     /// Candidate pairs (particle indices), P first.
     pub pairs: Vec<[u32; 2]>,
@@ -238,6 +244,7 @@ pub struct NeighborList {
 }
 
 impl NeighborList {
+    /// An empty list with the given skin (filled by [`Self::build`]).
     pub fn new(skin: f64) -> Self {
         Self {
             skin,

@@ -20,29 +20,44 @@ pub enum Kind {
 /// All particles, struct of arrays. Index `k` of every vector is one particle.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Particles {
+    /// Particle ids, unchanged by spatial re-sorting.
     pub id: Vec<u32>,
+    /// Positions.
     pub pos: Vec<DVec3>,
+    /// Velocities (the prescribed ones for fixed particles).
     pub vel: Vec<DVec3>,
+    /// Angular velocities (zero for fixed particles).
     pub omega: Vec<DVec3>,
+    /// Forces of the last evaluation.
     pub force: Vec<DVec3>,
+    /// Torques of the last evaluation.
     pub torque: Vec<DVec3>,
+    /// Radii.
     pub radius: Vec<f64>,
+    /// Masses (the real ones, for fixed particles too).
     pub mass: Vec<f64>,
+    /// 1/m for free particles, 0 for fixed ones.
     pub inv_mass: Vec<f64>,
+    /// 1/I for free particles, 0 for fixed ones.
     pub inv_inertia: Vec<f64>,
+    /// Species indices into the [`SpeciesTable`](crate::SpeciesTable).
     pub species: Vec<u16>,
+    /// Free or fixed.
     pub kind: Vec<Kind>,
 }
 
 impl Particles {
+    /// No particles.
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// Number of particles.
     pub fn len(&self) -> usize {
         self.id.len()
     }
 
+    /// True when there are no particles.
     pub fn is_empty(&self) -> bool {
         self.id.is_empty()
     }

@@ -12,16 +12,27 @@
 /// A zero friction coefficient switches that sub-law off entirely.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactParams {
+    /// Normal stiffness.
     pub k_n: f64,
+    /// Normal dissipation.
     pub gamma_n: f64,
+    /// Sliding stiffness.
     pub k_s: f64,
+    /// Sliding dissipation.
     pub gamma_s: f64,
+    /// Sliding friction coefficient.
     pub mu_s: f64,
+    /// Rolling stiffness.
     pub k_r: f64,
+    /// Rolling dissipation.
     pub gamma_r: f64,
+    /// Rolling friction coefficient.
     pub mu_r: f64,
+    /// Torsion stiffness.
     pub k_t: f64,
+    /// Torsion dissipation.
     pub gamma_t: f64,
+    /// Torsion friction coefficient.
     pub mu_t: f64,
 }
 
@@ -120,6 +131,7 @@ impl SpeciesTable {
         self.n
     }
 
+    /// True when no species are defined.
     pub fn is_empty(&self) -> bool {
         self.n == 0
     }

@@ -8,10 +8,14 @@
 use crate::law::History;
 use crate::particles::Particles;
 
+/// Everything needed to continue a simulation bit-identically.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimState {
+    /// Simulated time.
     pub time: f64,
+    /// Steps done.
     pub step: u64,
+    /// The particles, with the force and torque of the last evaluation.
     pub particles: Particles,
     /// Whether `particles.force/torque` hold a valid evaluation.
     pub forces_ready: bool,

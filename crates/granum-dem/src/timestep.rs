@@ -20,6 +20,7 @@ use std::f64::consts::PI;
 /// One collision-time estimate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModeTime {
+    /// Collision time t_c.
     pub tc: f64,
     /// Which bodies and mode.
     pub what: String,
@@ -28,6 +29,7 @@ pub struct ModeTime {
 /// Collision times of every size/species combination present.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct StepLimit {
+    /// The shortest collision time (none when nothing can interact).
     pub shortest: Option<ModeTime>,
     /// Every combination examined.
     pub all: Vec<ModeTime>,

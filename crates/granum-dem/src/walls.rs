@@ -11,7 +11,9 @@ use glam::DVec3;
 /// An infinite plane at rest.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlatWall {
+    /// A point q on the plane.
     pub point: DVec3,
+    /// Outward unit normal n_w (pointing out of the particles' region).
     pub outward_normal: DVec3,
     /// Species index used to look up the contact parameters.
     pub species: u16,

@@ -53,12 +53,16 @@ use glam::DVec3;
 /// The three history springs of one contact (units of length).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct History {
+    /// Sliding spring ξ_s.
     pub sliding: DVec3,
+    /// Rolling spring ξ_r.
     pub rolling: DVec3,
+    /// Torsion spring ξ_o.
     pub torsion: DVec3,
 }
 
 impl History {
+    /// No stretch in any spring (the state of a new contact).
     pub const ZERO: History = History {
         sliding: DVec3::ZERO,
         rolling: DVec3::ZERO,
@@ -92,8 +96,11 @@ pub struct ContactKinematics {
 /// Force on P (F_n + F_s) and couple on P (rolling + torsion).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ContactOutput {
+    /// Force on P, F_n + F_s.
     pub force: DVec3,
+    /// Couple on P, rolling + torsion.
     pub couple: DVec3,
+    /// Signed normal force f_n = k_n δ − γ_n v_n (not clipped at zero).
     pub f_n: f64,
 }
 

@@ -8,8 +8,11 @@ use glam::DVec3;
 /// Run-time settings of the engine.
 #[derive(Debug, Clone)]
 pub struct SimConfig {
+    /// Time step Δt.
     pub dt: f64,
+    /// Gravitational acceleration, applied to free particles.
     pub gravity: DVec3,
+    /// The simulation box and its periodic axes.
     pub domain: Domain,
     /// Verlet skin (absolute length). Results do not depend on it (the list
     /// is complete either way); it trades list size (memory, distance tests)
@@ -36,6 +39,9 @@ pub struct SimConfig {
 }
 
 impl SimConfig {
+    /// Settings for time step `dt` in `domain`, everything else at its default:
+    /// no gravity, skin 0.1, one thread, spatial sorting and SIMD lanes on,
+    /// a step above t_c/5 refused, both overlap limits 0.5.
     pub fn new(dt: f64, domain: Domain) -> Self {
         Self {
             dt,

@@ -10,10 +10,13 @@ use glam::DVec3;
 
 impl Simulation {
     /// The opening half kick and drift of every particle, with the periodic
-    /// wrap. Returns whether the Verlet list must be rebuilt: the particle count
-    /// changed, or the two largest displacements since the last build add up to
-    /// the skin (docs/physics.md §2.1). The per-particle half-skin test of the
-    /// drift only decides whether those two displacements are looked up.
+    /// wrap. Returns whether the Verlet list must be rebuilt before the
+    /// forces: when it holds no reference positions for the current particles
+    /// (it was not built for this particle count), or when the two largest
+    /// displacements since the last build add up to the skin, less 1e-9 of it
+    /// for rounding (docs/physics.md §2.1). The per-particle half-skin test of
+    /// the drift only decides whether those two displacements are looked up:
+    /// while no particle has moved half the skin, no pair can be missing.
     pub(super) fn kick_drift(&mut self, dt: f64, half: f64) -> bool {
         let domain = self.cfg.domain;
         let img = domain.image();

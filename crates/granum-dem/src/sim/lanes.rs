@@ -69,9 +69,10 @@ pub(super) fn lanes_range_plain(
     lanes_range(inp, par, pairs, touching, hist, out, couple)
 }
 
-/// Like [`pair_range`](super::kernel::pair_range) with one parameter set: the distance test per pair,
-/// then the touching pairs [`W`] at a time through [`law::lanes`]. Same
-/// results, bit for bit, as [`pair_kernel`](super::kernel::pair_kernel).
+/// Like [`pair_range`](super::kernel::pair_range) with one parameter set:
+/// the distance test per pair, then the touching pairs [`W`] at a time
+/// through [`law::lanes`]. Same results, bit for bit, as the scalar
+/// `pair_kernel`.
 #[inline(always)]
 fn lanes_range(
     inp: &PairInputs,
@@ -236,8 +237,8 @@ fn lanes_range(
 /// Every `bt.a`, `bt.b` must be below the length of `inp.vel`, `inp.omega` and
 /// `inp.radius`, every `bt.slot` below the lengths of `hist`, `out` and `couple`.
 ///
-/// [`pair_kernel`](super::kernel::pair_kernel) for the touching pairs of a batch, one per lane; stores
-/// lanes `0..bt.n`.
+/// The scalar `pair_kernel` for the touching pairs of a batch, one per lane;
+/// stores lanes `0..bt.n`.
 #[inline(always)]
 unsafe fn lanes_batch(
     inp: &PairInputs,

@@ -264,24 +264,31 @@ impl Simulation {
         }
     }
 
+    /// The run-time settings.
     pub fn config(&self) -> &SimConfig {
         &self.cfg
     }
+    /// The particles, in storage order (the spatial sort reorders them; ids stay).
     pub fn particles(&self) -> &Particles {
         &self.particles
     }
+    /// The species table.
     pub fn species(&self) -> &SpeciesTable {
         &self.species
     }
+    /// The walls.
     pub fn walls(&self) -> &[FlatWall] {
         &self.walls
     }
+    /// Simulated time.
     pub fn time(&self) -> f64 {
         self.time
     }
+    /// Steps done.
     pub fn step_count(&self) -> u64 {
         self.step
     }
+    /// The time step.
     pub fn dt(&self) -> f64 {
         self.cfg.dt
     }
