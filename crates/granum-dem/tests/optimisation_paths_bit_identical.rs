@@ -158,6 +158,28 @@ fn snapshot(s: &Simulation) -> Snapshot {
     }
 }
 
+/// The kernel a uniform-species cell must dispatch to: the AVX2 lanes on an
+/// x86_64 CPU that has AVX2 (CI's machines do), portable lanes elsewhere,
+/// the scalar kernel with SIMD off.
+fn expected_kernel(simd: bool) -> KernelKind {
+    if !simd {
+        return KernelKind::Scalar;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            KernelKind::LanesAvx2
+        } else {
+            eprintln!("this CPU has no AVX2: the lane kernel cannot run here");
+            KernelKind::Scalar
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        KernelKind::Lanes
+    }
+}
+
 fn run(path: Path) -> (Snapshot, Simulation) {
     let mut s = cell(path);
     s.run(1000).expect("the cell runs");
@@ -173,6 +195,8 @@ fn sort_threads_skin_and_simd_paths_are_bit_identical() {
         simd: true,
     };
     let (reference, s) = run(reference_path);
+    // the comparison covers the lane kernel only if the reference used it
+    assert_eq!(s.pair_kernel(), expected_kernel(true));
     // the comparison is not trivial: a dense, sheared packing with loaded springs
     let d = s.diagnostics();
     let st = s.state();
@@ -227,7 +251,12 @@ fn sort_threads_skin_and_simd_paths_are_bit_identical() {
             simd,
         };
         let (other, s) = run(path);
-        println!("{path:?}: {} list builds", s.neighbor_builds());
+        println!(
+            "{path:?}: {} list builds, kernel {:?}",
+            s.neighbor_builds(),
+            s.pair_kernel()
+        );
+        assert_eq!(s.pair_kernel(), expected_kernel(simd), "{path:?}");
         assert!(
             other.particles == reference.particles,
             "particles differ: {path:?}"

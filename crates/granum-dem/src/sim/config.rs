@@ -58,9 +58,9 @@ impl SimConfig {
     }
 }
 
-/// The pair kernel in use.
+/// The pair kernel a simulation dispatches to (all give the same bits).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum KernelKind {
+pub enum KernelKind {
     /// One pair at a time (the scalar kernel of [`super::kernel`]).
     Scalar,
     /// [`crate::law::lanes`] with portable lanes (targets other than x86_64).

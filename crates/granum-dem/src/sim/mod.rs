@@ -53,7 +53,7 @@ mod parallel;
 mod rebuild;
 mod store;
 
-pub use config::SimConfig;
+pub use config::{KernelKind, SimConfig};
 pub use contacts::{ContactPartner, ContactView};
 pub use store::{Simulation, Timings};
 
@@ -65,7 +65,7 @@ use crate::species::SpeciesTable;
 use crate::state::SimState;
 use crate::timestep::{self, StepLimit};
 use crate::walls::FlatWall;
-use config::{uniform_params, KernelKind};
+use config::uniform_params;
 use glam::DVec3;
 use kernel::WallSlot;
 use std::sync::Arc;
@@ -300,6 +300,13 @@ impl Simulation {
     pub fn neighbor_builds(&self) -> u64 {
         self.nlist.builds
     }
+    /// The pair kernel every force pass dispatches to: the lane kernel when
+    /// all species pairs share one parameter set and `SimConfig::simd` is on
+    /// (AVX2 on x86_64 where the CPU has it), else the scalar kernel.
+    pub fn pair_kernel(&self) -> KernelKind {
+        self.kernel
+    }
+
     /// Number of candidate pairs in the Verlet list.
     pub fn candidate_pairs(&self) -> usize {
         self.pairs.len()
