@@ -92,6 +92,33 @@ fn preset_sizes() {
     );
 }
 
+/// The one-line description and the header `granum preset` prints quote the preset's
+/// own numbers: box, particle count, wall speed, shear time and averaging window.
+#[test]
+fn preset_descriptions_quote_the_preset_values() {
+    for p in Preset::ALL {
+        let s = p.scenario();
+        let text = p.description();
+        let g = &s.geometry;
+        let window = match s.cg.window_start {
+            WindowStart::At(t0) => format!("average over t >= {t0}"),
+            WindowStart::Auto => "averaging window from the steady-state detection".to_string(),
+        };
+        for want in [
+            format!("W = {}, L = {}, H = {} (", g.width, g.length, g.height),
+            format!("({} flow particles,", s.n_flow()),
+            format!("v = {}", s.walls.velocity),
+            format!("t = {}, {window}", s.stages.shear_time),
+        ] {
+            assert!(text.contains(&want), "{p}: `{want}` not in `{text}`");
+        }
+        // No other shear time, e.g. that of an older version of the preset.
+        assert_eq!(text.matches("t = ").count(), 1, "{p}: {text}");
+        let first = preset_toml(p).lines().next().unwrap().to_string();
+        assert_eq!(first, format!("# granum scenario, preset `{p}`: {text}."));
+    }
+}
+
 #[test]
 fn minimal_file_takes_the_paper_defaults() {
     let text = std::fs::read_to_string(
