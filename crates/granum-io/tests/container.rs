@@ -57,7 +57,7 @@ fn round_trip_is_bit_exact() {
 
 /// Cuts a small file at every length from 0 to len-1: each one is refused.
 #[test]
-fn issue_7_every_truncation_is_detected() {
+fn every_truncation_is_detected() {
     let dir = tempfile::tempdir().unwrap();
     let full = container::encode("checkpoint", 1, &sample_payload()).unwrap();
     let path = dir.path().join("t.ckpt");
@@ -84,7 +84,7 @@ fn issue_7_every_truncation_is_detected() {
 
 /// Flips every single bit of a small file: each one is refused.
 #[test]
-fn issue_7_every_single_bit_flip_is_detected() {
+fn every_single_bit_flip_is_detected() {
     let full = container::encode("checkpoint", 1, &sample_payload()).unwrap();
     let path = Path::new("flipped.ckpt");
     let mut tried = 0;
@@ -122,7 +122,7 @@ fn crc64_catches_every_double_bit_flip_in_a_short_payload() {
 }
 
 #[test]
-fn issue_7_wrong_kind_and_version_are_refused_with_the_file_named() {
+fn wrong_kind_and_version_are_refused_with_the_file_named() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.bin");
     container::write_atomic(&path, "samples", 3, b"abc").unwrap();
@@ -167,7 +167,7 @@ fn invalid_kinds_are_refused_before_writing() {
 /// temporary file behind; tried at every cut point of the header and some of the
 /// payload.
 #[test]
-fn issue_7_failed_write_leaves_the_previous_file_intact() {
+fn failed_write_leaves_the_previous_file_intact() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("state.ckpt");
     container::write_atomic(&path, "checkpoint", 1, b"generation 1").unwrap();
@@ -215,7 +215,7 @@ fn issue_7_failed_write_leaves_the_previous_file_intact() {
 
 #[cfg(unix)]
 #[test]
-fn issue_7_read_only_directory_leaves_the_previous_file_intact() {
+fn read_only_directory_leaves_the_previous_file_intact() {
     use std::os::unix::fs::PermissionsExt;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("state.ckpt");
@@ -335,7 +335,7 @@ fn all_slice_kinds_round_trip() {
 /// A rename that fails (the target is a non-empty directory, which even root cannot
 /// replace by a file) removes the temporary file and leaves the target alone.
 #[test]
-fn issue_7_failed_rename_removes_the_temporary() {
+fn failed_rename_removes_the_temporary() {
     let dir = tempfile::tempdir().unwrap();
     let target = dir.path().join("occupied");
     std::fs::create_dir(&target).unwrap();

@@ -138,7 +138,7 @@ fn minimal_file_takes_the_paper_defaults() {
 /// Every `NAME.toml` in tests/bad-scenarios must be refused, without a panic, with an
 /// error containing every non-empty line of `NAME.expect`.
 #[test]
-fn issue_3_bad_scenarios_give_their_expected_errors() {
+fn bad_scenarios_give_their_expected_errors() {
     let mut names: Vec<PathBuf> = std::fs::read_dir(bad_dir())
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -185,7 +185,7 @@ fn issue_3_bad_scenarios_give_their_expected_errors() {
 }
 
 #[test]
-fn issue_3_errors_name_file_line_and_column() {
+fn errors_name_file_line_and_column() {
     let text = preset_toml(Preset::Quick).replace("k_n = 2000.0", "k_n = -1.0");
     let line = text.lines().position(|l| l == "k_n = -1.0").unwrap() + 1;
     let e = Scenario::from_toml_str(&text, "cell.toml").unwrap_err();

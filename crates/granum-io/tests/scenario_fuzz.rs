@@ -214,7 +214,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
-    fn issue_7_mutated_presets_never_panic(
+    fn mutated_presets_never_panic(
         preset in 0usize..3,
         mutations in prop::collection::vec(mutation(), 1..7),
     ) {
@@ -226,7 +226,7 @@ proptest! {
     }
 
     #[test]
-    fn issue_7_arbitrary_bytes_never_panic(
+    fn arbitrary_bytes_never_panic(
         raw in prop::collection::vec(any::<u8>(), 0..512),
         lines in prop::collection::vec(
             (prop::sample::select(vec!["name", "seed", "[box]", "width", "[cg]", "window_start",
