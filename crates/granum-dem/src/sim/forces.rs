@@ -113,16 +113,18 @@ impl Simulation {
         let sv = Shared::new(vel);
         let sw = Shared::new(omega);
         let sws = Shared::new(&mut self.wall_slots);
+        let swt = Shared::new(&mut self.wall_touching);
         let chunk = chunk_len(n, self.cfg.threads, PARTICLE_CHUNK);
         let flags = chunks(pool, n, chunk, |lo, hi| {
             // SAFETY: chunks are disjoint
-            let (force, torque, vel, omega, ws) = unsafe {
+            let (force, torque, vel, omega, ws, wt) = unsafe {
                 (
                     sf.range(lo, hi),
                     st.range(lo, hi),
                     sv.range(lo, hi),
                     sw.range(lo, hi),
                     sws.range(lo * nw, hi * nw),
+                    swt.range(lo * nw, hi * nw),
                 )
             };
             let g = GatherInputs {
@@ -145,8 +147,8 @@ impl Simulation {
                 lim_min,
             };
             match kick {
-                Some(half) => gather_range::<true>(&g, lo, half, force, torque, vel, omega, ws),
-                None => gather_range::<false>(&g, lo, 0.0, force, torque, vel, omega, ws),
+                Some(half) => gather_range::<true>(&g, lo, half, force, torque, vel, omega, ws, wt),
+                None => gather_range::<false>(&g, lo, 0.0, force, torque, vel, omega, ws, wt),
             }
         });
         overlap | flags
@@ -200,6 +202,7 @@ fn gather_range<const KICK: bool>(
     vel: &mut [DVec3],
     omega: &mut [DVec3],
     ws: &mut [WallSlot],
+    wt: &mut [bool],
 ) -> bool {
     let nw = g.walls.len();
     let m = force.len();
@@ -235,7 +238,13 @@ fn gather_range<const KICK: bool>(
         let free = kind[j] == Kind::Free;
         if free {
             for (w, wall) in g.walls.iter().enumerate() {
-                let ws = &mut ws[j * nw + w];
+                let k = j * nw + w;
+                // what `wall_kernel` would find without touching the slot:
+                // no contact now and none to end
+                if !wt[k] && wall.distance(pos[j]) >= radius[j] {
+                    continue;
+                }
+                let ws = &mut ws[k];
                 wall_kernel(
                     wall,
                     g.species.get(spc[j], wall.species),
@@ -246,6 +255,7 @@ fn gather_range<const KICK: bool>(
                     g.dt,
                     ws,
                 );
+                wt[k] = ws.touching;
                 if ws.touching {
                     fk += ws.f;
                     tk += ws.tau;

@@ -163,6 +163,7 @@ impl Simulation {
             out: Vec::new(),
             couple: Vec::new(),
             wall_slots: vec![WallSlot::default(); n * nw],
+            wall_touching: vec![false; n * nw],
             pairs: Vec::new(),
             view: Vec::new(),
             p_start: Vec::new(),
@@ -262,6 +263,7 @@ impl Simulation {
                 }
             }
         }
+        self.sync_wall_touching();
     }
 
     /// The run-time settings.
@@ -339,6 +341,7 @@ impl Simulation {
             + b(&self.out)
             + b(&self.couple)
             + b(&self.wall_slots)
+            + b(&self.wall_touching)
             + b(&self.p_start)
             + b(&self.i_start)
             + b(&self.i_list);

@@ -10,6 +10,14 @@ use crate::neighbor::NeighborList;
 use glam::DVec3;
 
 impl Simulation {
+    /// Sets `wall_touching` from the wall slots (after they were permuted or
+    /// loaded).
+    pub(super) fn sync_wall_touching(&mut self) {
+        self.wall_touching.clear();
+        self.wall_touching
+            .extend(self.wall_slots.iter().map(|s| s.touching));
+    }
+
     /// Rebuilds the Verlet list (after an optional spatial sort) and carries the
     /// springs of every touching pair over by id.
     pub(super) fn rebuild(&mut self) {
@@ -33,6 +41,7 @@ impl Simulation {
                     ws.extend_from_slice(&self.wall_slots[o * nw..(o + 1) * nw]);
                 }
                 self.wall_slots = ws;
+                self.sync_wall_touching();
             }
             self.particles.permute(&order);
         }

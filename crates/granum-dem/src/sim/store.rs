@@ -44,6 +44,11 @@ pub struct Simulation {
     pub(super) out: Vec<PairOut>,
     pub(super) couple: Vec<DVec3>,
     pub(super) wall_slots: Vec<WallSlot>,
+    /// `wall_slots[k].touching` for every k, one byte each: the gather tests
+    /// it (with the distance) before it loads a slot, so the many particles
+    /// far from every flat wall cost no slot load per step. Set again from
+    /// the slots whenever they change outside the gather.
+    pub(super) wall_touching: Vec<bool>,
     /// The gather of particle k adds, in the order of the partner ids (P has
     /// the lower id): the slots where k is I, `i_list[i_start[k]..i_start[k + 1]]`
     /// (sorted by the id of P), then the slots where k is P,
