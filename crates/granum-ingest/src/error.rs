@@ -31,9 +31,14 @@ impl fmt::Display for FrameKey {
 /// `dump.contacts, frame at timestep 2000, line 14: column 'c_pl[4]' missing;
 /// expected the x force on the first atom (mapping key contacts.fx)`.
 /// Every part but the problem itself is optional: an error in the mapping
-/// file has no frame, an I/O error may have no line.
+/// file has no frame, an I/O error may have no line. The parts are the
+/// fields of [`ErrorInfo`], reachable through `Deref` (`err.line`).
 #[derive(Debug)]
-pub struct IngestError {
+pub struct IngestError(Box<ErrorInfo>);
+
+/// The parts of an [`IngestError`].
+#[derive(Debug)]
+pub struct ErrorInfo {
     /// The file the error is in.
     pub file: Option<PathBuf>,
     /// The frame the error is in.
@@ -51,11 +56,18 @@ pub struct IngestError {
     pub io: Option<std::io::Error>,
 }
 
+impl std::ops::Deref for IngestError {
+    type Target = ErrorInfo;
+    fn deref(&self) -> &ErrorInfo {
+        &self.0
+    }
+}
+
 impl IngestError {
     /// An error with only a problem statement; add the location with the
     /// builder methods.
     pub fn new(problem: impl Into<String>) -> Self {
-        IngestError {
+        IngestError(Box::new(ErrorInfo {
             file: None,
             frame: None,
             line: None,
@@ -63,52 +75,52 @@ impl IngestError {
             problem: problem.into(),
             expected: None,
             io: None,
-        }
+        }))
     }
 
     /// An I/O error on `file`.
     pub fn io(file: &Path, err: std::io::Error) -> Self {
         let mut e = IngestError::new(format!("cannot read: {err}"));
-        e.file = Some(file.to_path_buf());
-        e.io = Some(err);
+        e.0.file = Some(file.to_path_buf());
+        e.0.io = Some(err);
         e
     }
 
     /// Sets the file.
     pub fn in_file(mut self, file: &Path) -> Self {
-        self.file = Some(file.to_path_buf());
+        self.0.file = Some(file.to_path_buf());
         self
     }
 
     /// Sets the frame.
     pub fn in_frame(mut self, frame: FrameKey) -> Self {
-        self.frame = Some(frame);
+        self.0.frame = Some(frame);
         self
     }
 
     /// Sets the frame if none is set yet.
     pub fn or_frame(mut self, frame: Option<FrameKey>) -> Self {
-        if self.frame.is_none() {
-            self.frame = frame;
+        if self.0.frame.is_none() {
+            self.0.frame = frame;
         }
         self
     }
 
     /// Sets the line.
     pub fn at_line(mut self, line: u64) -> Self {
-        self.line = Some(line);
+        self.0.line = Some(line);
         self
     }
 
     /// Sets the column.
     pub fn in_column(mut self, column: impl Into<String>) -> Self {
-        self.column = Some(column.into());
+        self.0.column = Some(column.into());
         self
     }
 
     /// Sets what was expected.
     pub fn expected(mut self, expected: impl Into<String>) -> Self {
-        self.expected = Some(expected.into());
+        self.0.expected = Some(expected.into());
         self
     }
 }

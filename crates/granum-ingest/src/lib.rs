@@ -48,7 +48,6 @@
 //! ```
 
 #![warn(missing_docs)]
-#![allow(clippy::result_large_err)]
 
 mod cols;
 pub mod error;
@@ -62,7 +61,7 @@ mod text;
 
 use std::path::{Path, PathBuf};
 
-pub use error::{FrameKey, IngestError};
+pub use error::{ErrorInfo, FrameKey, IngestError};
 pub use frame::{BufferStats, Frame, FrameStats, Partner};
 pub use geom::SimBox;
 pub use mapping::{ColumnSpec, Mapping};

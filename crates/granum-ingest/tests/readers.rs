@@ -772,3 +772,124 @@ fn summed_columns_and_positional_names() {
     let got = read_all(&Source::lammps(&atoms, Some(&c)), &m);
     assert_close(got[0].contacts[0].force_on_p, [-1.5, 0.25, 0.0]);
 }
+
+#[test]
+fn frames_feed_the_coarse_grainer() {
+    use granum_cg::{CoarseGrainer, Gaussian, Grid, TimeAverager};
+    let dir = tempfile::tempdir().unwrap();
+    // a compressed chain along x at z = 5: the contact pressure is positive
+    let (pa, pc) = write_chain(dir.path(), 5, 40);
+    let cg = CoarseGrainer::new(Gaussian::new(1.0).unwrap(), Grid::study_default());
+    let mut avg = TimeAverager::new(&cg, 0.0, 10.0, 1).unwrap();
+    let n = granum_ingest::for_each_frame(
+        &Source::lammps(&pa, Some(&pc)),
+        &chain_mapping(),
+        |f| {
+            avg.add_snapshot(&cg, &f.snapshot).unwrap();
+            Ok(())
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(n, 5);
+    let fields = avg.fields().unwrap();
+    assert_eq!(fields.meta.n_samples, 5);
+    let p = fields.get("contact_pressure").unwrap();
+    let max = p.values.iter().cloned().fold(f64::MIN, f64::max);
+    let min = p.values.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(max > 0.0 && min > -1e-12, "{min} {max}");
+}
+
+#[test]
+fn lammps_time_item_and_rounded_ids() {
+    let dir = tempfile::tempdir().unwrap();
+    let atoms = write(
+        dir.path(),
+        "a",
+        &format!("ITEM: UNITS\nlj\nITEM: TIME\n0.125\n{ATOMS_2000}"),
+    );
+    let got = read_all(
+        &Source::Lammps {
+            atoms: vec![atoms.clone()],
+            contacts: None,
+        },
+        &Mapping::default().with_density(),
+    );
+    assert_eq!(got[0].time, 0.125, "ITEM: TIME wins over timestep x dt");
+    let c = write(
+        dir.path(),
+        "c",
+        "ITEM: TIMESTEP\n2000\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS ff ff ff\n0 10\n0 \
+         10\n0 10\nITEM: ENTRIES id1 id2 fx fy fz\n1 1.23457e+06 1 0 0\n",
+    );
+    let e = err_of(
+        &Source::lammps(&atoms, Some(&c)),
+        &Mapping::default().with_density(),
+    );
+    assert!(
+        e.starts_with(&format!(
+            "{}, frame at timestep 2000, line 10: column 'id2' value '1.23457e+06' may have lost \
+             digits",
+            c.display()
+        )),
+        "{e}"
+    );
+}
+
+trait WithDensity {
+    fn with_density(self) -> Self;
+}
+
+impl WithDensity for Mapping {
+    fn with_density(mut self) -> Self {
+        self.particles.density = Some(1.0);
+        self
+    }
+}
+
+#[test]
+fn mercury_unmatched_frames_can_be_skipped() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = write(
+        dir.path(),
+        "m.data",
+        "1 0.5 0 0 0 1 1 1\n0.5 0.5 0.5 0 0 0 0.5 0 0 0 0 0 0 0\n\
+         1 1.0 0 0 0 1 1 1\n0.5 0.5 0.5 0 0 0 0.5 0 0 0 0 0 0 0\n",
+    );
+    let f = write(
+        dir.path(),
+        "m.fstat",
+        "# 0.25 1\n# 0 0 0 1 1 1\n# 0.5 0.5 0 0 0 0\n# 1.0 1\n# 0 0 0 1 1 1\n# 0.5 0.5 0 0 0 0\n",
+    );
+    let mut m = Mapping::default().with_density();
+    let e = err_of(&Source::mercury(&d, Some(&f)), &m);
+    assert!(
+        e.starts_with(&format!(
+            "{}, frame at time 0.25, line 1: this .fstat frame has no .data frame",
+            f.display()
+        )),
+        "{e}"
+    );
+    m.frames.unmatched = Unmatched::Skip;
+    let got = read_all(&Source::mercury(&d, Some(&f)), &m);
+    let times: Vec<f64> = got.iter().map(|f| f.time).collect();
+    assert_eq!(times, [1.0], "0.5 has no .fstat frame, 0.25 no .data frame");
+}
+
+#[test]
+fn mercury_two_dimensional_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = write(
+        dir.path(),
+        "m2.data",
+        "2 0.5 0 0 10 10\n1 1 0.1 0.2 0.5 0 0 0\n1.9 1 0 0 0.5 0 0 0\n",
+    );
+    let got = read_all(
+        &Source::mercury(&d, None::<&Path>),
+        &Mapping::default().with_density(),
+    );
+    assert_eq!(got[0].ids, [0, 1]);
+    assert_eq!(got[0].particles[0].pos, [1.0, 1.0, 0.0]);
+    assert_eq!(got[0].particles[0].vel, [0.1, 0.2, 0.0]);
+    assert!(got[0].contacts.is_empty());
+}
