@@ -139,7 +139,8 @@ impl DumpStream {
     /// Reads the next frame header (the rows of the previous frame must
     /// have been read or skipped). `None` at the end of the input.
     fn next_header(&mut self) -> Result<Option<DumpHeader>, IngestError> {
-        debug_assert_eq!(self.rows_left, 0);
+        // rows left over (after an error in the previous frame) are skipped
+        self.skip_rows()?;
         let mut timestep = None;
         let mut time = None;
         let mut count = None;
