@@ -61,12 +61,13 @@ impl SimConfig {
 /// The pair kernel a simulation dispatches to (all give the same bits).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum KernelKind {
-    /// One pair at a time (the scalar kernel of [`super::kernel`]).
+    /// One pair at a time (the scalar contact law).
     Scalar,
-    /// [`crate::law::lanes`] with portable lanes (targets other than x86_64).
+    /// The lane kernel (several pairs per step of the law) with portable lanes
+    /// (targets other than x86_64).
     #[cfg(not(target_arch = "x86_64"))]
     Lanes,
-    /// [`crate::law::lanes`], compiled with AVX2 (4 f64 per register).
+    /// The lane kernel compiled with AVX2 (4 f64 per register).
     #[cfg(target_arch = "x86_64")]
     LanesAvx2,
 }
