@@ -226,7 +226,7 @@ fn read_only_directory_leaves_the_previous_file_intact() {
     if std::fs::write(&probe, b"").is_ok() {
         let _ = std::fs::remove_file(&probe);
         std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o755)).unwrap();
-        println!("skipped: running with permissions that ignore a read-only directory (root)");
+        eprintln!("skipped: running with permissions that ignore a read-only directory (root)");
         return;
     }
     let e = container::write_atomic(&path, "checkpoint", 1, b"new").unwrap_err();

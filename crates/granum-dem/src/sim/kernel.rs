@@ -11,14 +11,20 @@ use glam::DVec3;
 /// torques on P and I of the last evaluation; all zero while the pair does
 /// not touch, so that the gather can add every listed pair without a branch
 /// (adding +0.0 leaves a sum that starts at +0.0 unchanged, bit for bit).
+///
+/// The field order is fixed: the gather reads the slots where a particle is
+/// I in scattered order and needs `f` and `ti` only, so those two sit side
+/// by side (48 of the 72 bytes: on average 1.6 cache lines per slot instead
+/// of 2); the slots where it is P are read in sequence.
 #[derive(Debug, Clone, Copy, Default)]
+#[repr(C)]
 pub(crate) struct PairOut {
     /// Force on P.
     pub f: DVec3,
-    /// Torque on P.
-    pub tp: DVec3,
     /// Torque on I.
     pub ti: DVec3,
+    /// Torque on P.
+    pub tp: DVec3,
 }
 
 /// Per particle-wall data.
