@@ -57,11 +57,11 @@ pub struct XzFields {
     pub vy: Vec<f64>,
     /// Strain rate ∂ₓV_y (docs/physics.md §4.4; analytic kernel derivative preferred).
     pub dvydx: Vec<f64>,
-    /// Skew part σ_[xy] of the contact stress.
+    /// Skew part σ_\[xy\] of the contact stress.
     pub skew_xy: Vec<f64>,
-    /// Skew part σ_[yz].
+    /// Skew part σ_\[yz\].
     pub skew_yz: Vec<f64>,
-    /// Skew part σ_[xz].
+    /// Skew part σ_\[xz\].
     pub skew_xz: Vec<f64>,
     /// Pressure p = tr σ / 3, positive in compression.
     pub p: Vec<f64>,

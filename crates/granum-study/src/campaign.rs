@@ -841,7 +841,7 @@ pub fn write_metrics_and_mark_done(point_dir: &Path, m: &Metrics) -> Result<(), 
 /// The skew peak is the study's: the maximum of the ⟨√K2/p⟩_z profile away
 /// from the side walls (at least one CG cutoff from them); the maximum over
 /// the wall-adjacent points is its own column. √K2 is that of the
-/// antisymmetric part σ_[ij] = (σ_ij − σ_ji)/2; the ordered-pair reading of the
+/// antisymmetric part σ_\[ij\] = (σ_ij − σ_ji)/2; the ordered-pair reading of the
 /// study's eq. (3) gives twice that (`peak_pairs_reading`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudyRow {

@@ -12,7 +12,7 @@
 //!    with −v; time is reset to 0 and the run lasts `shear_time`.
 //!
 //! Radii are uniform in [r_min, s·r_min] with the mean-volume condition
-//! E[r³] = (d/2)³, i.e. r_min = (d/2)·[4 / ((s² + 1)(s + 1))]^(1/3); the first
+//! E\[r³\] = (d/2)³, i.e. r_min = (d/2)·[4 / ((s² + 1)(s + 1))]^(1/3); the first
 //! particle gets r_max and a new radius is drawn after each success only.
 
 use crate::rng::Xoshiro256pp;
