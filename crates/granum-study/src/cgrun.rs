@@ -78,11 +78,8 @@ pub struct CgSampler {
 
 impl CgSampler {
     pub fn new(settings: CgSettings, store: Option<PathBuf>) -> Result<Self, RunError> {
-        let cg = settings
-            .coarse_grainer()
-            .map_err(|e| RunError::Other(format!("coarse graining: {e}")))?;
-        let avg = TimeAverager::new(&cg, settings.window.0, settings.window.1, settings.n_blocks)
-            .map_err(|e| RunError::Other(format!("coarse graining: {e}")))?;
+        let cg = settings.coarse_grainer()?;
+        let avg = TimeAverager::new(&cg, settings.window.0, settings.window.1, settings.n_blocks)?;
         let store = match store {
             Some(p) => Some(SampleStore::open(p)?),
             None => None,
@@ -119,7 +116,7 @@ impl ShearSampler for CgSampler {
         };
         self.avg
             .add_snapshot(&self.cg, &snap)
-            .map_err(|e| RunError::Other(format!("coarse graining at t = {t}: {e}")))?;
+            .map_err(|source| RunError::CgSample { time: t, source })?;
         if let Some(s) = &mut self.store {
             s.append(&snap)?;
         }
@@ -393,7 +390,10 @@ pub fn read_samples(
     let mut file = File::open(path).map_err(io(path))?;
     let mut buf = Vec::new();
     file.read_to_end(&mut buf).map_err(io(path))?;
-    let bad = |what: String| RunError::Other(format!("{}: {what}", path.display()));
+    let bad = |problem: String| RunError::SampleFile {
+        path: path.to_path_buf(),
+        problem,
+    };
     if buf.len() < 16 || &buf[..16] != SAMPLES_MAGIC {
         return Err(bad("not a granum sample file (bad magic bytes)".into()));
     }
@@ -422,13 +422,90 @@ pub fn read_samples(
     Ok(n)
 }
 
+/// Settings of an offline coarse graining that differ from the run's own.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CgOverrides {
+    /// Kernel width w (the cutoff stays the scenario's multiple of w).
+    pub width: Option<f64>,
+    /// Grid points in x and z.
+    pub grid: Option<(usize, usize)>,
+    /// Averaging window in shear time; without `blocks`, in the scenario's
+    /// number of blocks.
+    pub window: Option<(f64, f64)>,
+    /// Blocks for the error bars.
+    pub blocks: Option<usize>,
+    /// Output directory (default: a subdirectory of the run named by the settings).
+    pub out: Option<PathBuf>,
+}
+
+impl CgOverrides {
+    /// The run's settings with these changes.
+    pub fn apply(&self, scenario: &Scenario) -> CgSettings {
+        let mut s = CgSettings::from_scenario(scenario);
+        if let Some(w) = self.width {
+            s.cutoff = scenario.cg.cutoff * w;
+            s.width = w;
+        }
+        if let Some((nx, nz)) = self.grid {
+            s.nx = nx;
+            s.nz = nz;
+        }
+        if let Some(w) = self.window {
+            s.window = w;
+            s.n_blocks = self.blocks.unwrap_or(scenario.cg.n_blocks as usize);
+        } else if let Some(b) = self.blocks {
+            s.n_blocks = b;
+        }
+        s
+    }
+}
+
+/// What [`coarse_grain_again`] made.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recoarsened {
+    /// Where the fields went.
+    pub out: PathBuf,
+    /// The settings used.
+    pub settings: CgSettings,
+    /// Samples in the averaging window.
+    pub n_samples: u64,
+}
+
+/// Coarse-grains the stored samples of the run in `dir` again with `changes`
+/// and writes the fields (`fields.npz`, `fields.vti`, `profiles.csv`).
+pub fn coarse_grain_again(dir: &Path, changes: &CgOverrides) -> Result<Recoarsened, RunError> {
+    let scn = Scenario::from_file(&dir.join("scenario.toml"))?;
+    let samples = dir.join("samples.bin");
+    if !samples.exists() {
+        return Err(RunError::NoStoredSamples {
+            dir: dir.to_path_buf(),
+            path: samples,
+        });
+    }
+    let s = changes.apply(&scn);
+    let fields = coarse_grain_stored(&samples, &s)?.fields()?;
+    let out = changes.out.clone().unwrap_or_else(|| {
+        dir.join(format!(
+            "cg_w{}_n{}x{}_t{}-{}",
+            s.width, s.nx, s.nz, s.window.0, s.window.1
+        ))
+    });
+    std::fs::create_dir_all(&out).map_err(|source| RunError::Io {
+        path: out.clone(),
+        source,
+    })?;
+    crate::point::write_fields(&out, &fields, &scn)?;
+    Ok(Recoarsened {
+        out,
+        settings: s,
+        n_samples: fields.meta.n_samples,
+    })
+}
+
 /// Coarse-grains stored samples with (possibly different) settings.
 pub fn coarse_grain_stored(path: &Path, settings: &CgSettings) -> Result<TimeAverager, RunError> {
-    let cg = settings
-        .coarse_grainer()
-        .map_err(|e| RunError::Other(format!("coarse graining: {e}")))?;
-    let mut avg = TimeAverager::new(&cg, settings.window.0, settings.window.1, settings.n_blocks)
-        .map_err(|e| RunError::Other(format!("coarse graining: {e}")))?;
+    let cg = settings.coarse_grainer()?;
+    let mut avg = TimeAverager::new(&cg, settings.window.0, settings.window.1, settings.n_blocks)?;
     read_samples(path, |s| {
         if avg.wants(s.time) {
             let snap = Snapshot {
@@ -436,8 +513,7 @@ pub fn coarse_grain_stored(path: &Path, settings: &CgSettings) -> Result<TimeAve
                 particles: &s.particles,
                 contacts: &s.contacts,
             };
-            avg.add_snapshot(&cg, &snap)
-                .map_err(|e| RunError::Other(format!("coarse graining: {e}")))?;
+            avg.add_snapshot(&cg, &snap)?;
         }
         Ok(())
     })?;

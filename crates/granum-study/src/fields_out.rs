@@ -6,8 +6,22 @@ use granum_cg::Fields;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// Why the fields could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum FieldsOutError {
+    /// The NPZ archive could not be built.
+    #[error(transparent)]
+    Npz(#[from] granum_io::npz::NpzError),
+    /// The VTI image could not be built.
+    #[error(transparent)]
+    Vti(#[from] granum_io::vti::VtiError),
+    /// A file could not be written.
+    #[error(transparent)]
+    Write(#[from] granum_io::container::ContainerError),
+}
+
 /// Writes every output of one set of fields into `dir` (each file atomically).
-pub fn write_all(dir: &Path, fields: &Fields, meta_json: &str) -> Result<(), String> {
+pub fn write_all(dir: &Path, fields: &Fields, meta_json: &str) -> Result<(), FieldsOutError> {
     use granum_io::container::write_file_atomic;
     use granum_io::npz::{npz_bytes, NpyArray};
     use granum_io::vti::{vti_bytes, ImageGrid, VtiArray, VtiFormat};
@@ -20,9 +34,8 @@ pub fn write_all(dir: &Path, fields: &Fields, meta_json: &str) -> Result<(), Str
             data: a.data,
         })
         .collect();
-    let bytes = npz_bytes(&npy, Some(meta_json)).map_err(|e| e.to_string())?;
-    write_file_atomic(&dir.join("fields.npz"), |w| w.write_all(&bytes))
-        .map_err(|e| e.to_string())?;
+    let bytes = npz_bytes(&npy, Some(meta_json))?;
+    write_file_atomic(&dir.join("fields.npz"), |w| w.write_all(&bytes))?;
 
     // ParaView image data: the grid's points in 3-D (y collapsed to one layer)
     let g = &fields.grid;
@@ -61,11 +74,10 @@ pub fn write_all(dir: &Path, fields: &Fields, meta_json: &str) -> Result<(), Str
             data: &f.std_error,
         });
     }
-    let bytes = vti_bytes(&grid, &vti, VtiFormat::RawAppended).map_err(|e| e.to_string())?;
-    write_file_atomic(&dir.join("fields.vti"), |w| w.write_all(&bytes))
-        .map_err(|e| e.to_string())?;
+    let bytes = vti_bytes(&grid, &vti, VtiFormat::RawAppended)?;
+    write_file_atomic(&dir.join("fields.vti"), |w| w.write_all(&bytes))?;
 
-    write_profiles_csv(&dir.join("profiles.csv"), fields).map_err(|e| e.to_string())?;
+    write_profiles_csv(&dir.join("profiles.csv"), fields)?;
     Ok(())
 }
 

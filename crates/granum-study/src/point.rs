@@ -17,16 +17,95 @@ use crate::cgrun::{
 use crate::run::{run_cell, RunError, RunOptions, RunOutcome, RunSummary};
 use granum_cg::{Fields, TimeAverager};
 use granum_io::container::{self, Decoder, Encoder};
-use granum_io::scenario::{Scenario, WindowStart};
+use granum_io::scenario::{Preset, Scenario, ScenarioError, WindowStart};
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Container kind of the block accumulator file.
 pub const CG_KIND: &str = "cg-blocks";
+/// Container version of the block accumulator file.
 pub const CG_VERSION: u32 = 1;
 
-fn other(e: impl std::fmt::Display) -> RunError {
-    RunError::Other(e.to_string())
+/// Where the scenario of a new run comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScenarioSource {
+    /// A scenario file (TOML).
+    File(PathBuf),
+    /// A built-in preset.
+    Preset(Preset),
+}
+
+impl ScenarioSource {
+    /// The scenario.
+    pub fn scenario(&self) -> Result<Scenario, ScenarioError> {
+        match self {
+            ScenarioSource::File(f) => Scenario::from_file(f),
+            ScenarioSource::Preset(p) => Ok(p.scenario()),
+        }
+    }
+}
+
+/// A run directory and the scenario it runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunTarget {
+    /// The run directory.
+    pub dir: PathBuf,
+    /// Its scenario.
+    pub scenario: Scenario,
+    /// True when an unfinished run already in the directory is continued with
+    /// its own scenario.
+    pub continued: bool,
+}
+
+impl RunTarget {
+    /// Continues the run in `dir` with its own scenario.
+    pub fn resume(dir: &Path) -> Result<Self, RunError> {
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            scenario: Scenario::from_file(&dir.join("scenario.toml"))?,
+            continued: true,
+        })
+    }
+
+    /// A run of `source` in `out` (default `run-<scenario name>`); a run with a
+    /// checkpoint already there is continued with its own scenario instead.
+    pub fn new(source: &ScenarioSource, out: Option<PathBuf>) -> Result<Self, RunError> {
+        let scenario = source.scenario()?;
+        let dir = out.unwrap_or_else(|| PathBuf::from(format!("run-{}", scenario.name)));
+        if dir.join("scenario.toml").exists() && crate::run::has_checkpoint(&dir) {
+            return Self::resume(&dir);
+        }
+        Ok(Self {
+            dir,
+            scenario,
+            continued: false,
+        })
+    }
+
+    /// Replaces the friction coefficients (μ_s, μ_r, μ_t) and validates the result.
+    pub fn set_friction(&mut self, mu: [f64; 3]) -> Result<(), ScenarioError> {
+        set_friction(&mut self.scenario, mu)
+    }
+}
+
+/// Sets a scenario's friction coefficients (μ_s, μ_r, μ_t) and validates it.
+pub fn set_friction(s: &mut Scenario, [mu_s, mu_r, mu_t]: [f64; 3]) -> Result<(), ScenarioError> {
+    s.contact.mu_s = mu_s;
+    s.contact.mu_r = mu_r;
+    s.contact.mu_t = mu_t;
+    s.validate()
+}
+
+/// Analyses the finished run in `dir` again from its block accumulator (steady
+/// state, shear band, skew stress): rewrites its products, returns its metrics.
+pub fn reanalyse(dir: &Path) -> Result<Metrics, RunError> {
+    let scn = Scenario::from_file(&dir.join("scenario.toml"))?;
+    let summary = crate::run::read_summary(dir).map_err(|e| RunError::NotFinished {
+        dir: dir.to_path_buf(),
+        source: Box::new(e),
+    })?;
+    let avg = load_blocks(dir, &scn)?;
+    analyse_point(dir, &scn, &avg, &summary)
 }
 
 /// Converts XZ fields into the analysis's row-major layout (`iz * nx + ix`).
@@ -34,10 +113,7 @@ pub fn xz_fields(f: &Fields) -> Result<XzFields, RunError> {
     let x = f.axes.first().map(|a| a.values.clone()).unwrap_or_default();
     let z = f.axes.get(1).map(|a| a.values.clone()).unwrap_or_default();
     let (nx, nz) = (x.len(), z.len());
-    let get = |name: &str| {
-        f.get(name)
-            .ok_or_else(|| other(format!("field {name} missing")))
-    };
+    let get = |name: &'static str| f.get(name).ok_or(RunError::MissingField(name));
     // the CG grid is x-major (p = ix * nz + iz): transpose
     let tr = |v: Vec<f64>| {
         let mut out = vec![0.0; nx * nz];
@@ -114,10 +190,9 @@ pub fn prepare_bed(
     let mut sampler = CgSampler::new(CgSettings::from_scenario(scenario), None)?;
     run_cell(dir, scenario, &mut sampler, opts)?;
     if !file.is_file() {
-        return Err(RunError::Other(format!(
-            "{}: the bed was not made (no stage file after the fill)",
-            dir.display()
-        )));
+        return Err(RunError::BedNotMade {
+            dir: dir.to_path_buf(),
+        });
     }
     Ok(file)
 }
@@ -125,13 +200,14 @@ pub fn prepare_bed(
 /// Reads the block accumulator of a finished run.
 pub fn load_blocks(dir: &Path, scenario: &Scenario) -> Result<TimeAverager, RunError> {
     let settings = CgSettings::from_scenario(scenario);
-    let cg = settings.coarse_grainer().map_err(other)?;
-    let avg = TimeAverager::new(&cg, settings.window.0, settings.window.1, settings.n_blocks)
-        .map_err(other)?;
-    let bytes = container::read(&dir.join("cg_blocks.bin"), CG_KIND, &[CG_VERSION])?;
+    let cg = settings.coarse_grainer()?;
+    let avg = TimeAverager::new(&cg, settings.window.0, settings.window.1, settings.n_blocks)?;
+    let path = dir.join("cg_blocks.bin");
+    let bytes = container::read(&path, CG_KIND, &[CG_VERSION])?;
     let mut st = avg.state().clone();
-    decode_averager_into(&mut Decoder::new(&bytes), &mut st).map_err(other)?;
-    TimeAverager::from_state(st).map_err(other)
+    decode_averager_into(&mut Decoder::new(&bytes), &mut st)
+        .map_err(|source| RunError::Decode { path, source })?;
+    Ok(TimeAverager::from_state(st)?)
 }
 
 /// Mean (F_right − F_left)/2 of the shear rows of timeseries.csv per block.
@@ -223,13 +299,13 @@ pub fn analyse_point(
             skew_blocks,
         ));
     }
-    let decision = detect_steady(&series, &SteadyOptions::default()).map_err(other)?;
+    let decision = detect_steady(&series, &SteadyOptions::default())?;
     let start_block = start_block(scenario, decision.start_time(), &t_blocks);
-    let window = averager_from_block(avg, start_block).map_err(other)?;
-    let fields = window.fields().map_err(other)?;
+    let window = averager_from_block(avg, start_block)?;
+    let fields = window.fields()?;
     let full = xz_fields(&fields)?;
     let blocks: Vec<XzFields> = per_block[start_block..].iter().flatten().cloned().collect();
-    let mut m = analyse_run(&full, &blocks, &opts).map_err(other)?;
+    let mut m = analyse_run(&full, &blocks, &opts)?;
     let times: Vec<(f64, f64, bool)> = (0..nb)
         .map(|b| (t_blocks[b], t_blocks[b] + bl, b >= start_block))
         .collect();
@@ -248,7 +324,7 @@ pub fn analyse_point(
     m.steady = Some(decision);
     m.wall_time_s = Some(summary.wall_seconds);
     write_fields(dir, &fields, scenario)?;
-    crate::campaign::write_metrics_and_mark_done(dir, &m).map_err(other)?;
+    crate::campaign::write_metrics_and_mark_done(dir, &m)?;
     Ok(m)
 }
 
@@ -277,17 +353,14 @@ pub fn start_block(scenario: &Scenario, steady_start: Option<f64>, t_blocks: &[f
 /// The time-averaged fields of a finished point's averaging window, rebuilt
 /// from its block accumulator and metrics.
 pub fn window_fields(dir: &Path, metrics: &Metrics) -> Result<(Scenario, Fields), RunError> {
-    let scenario = Scenario::from_file(&dir.join("scenario.toml")).map_err(other)?;
+    let scenario = Scenario::from_file(&dir.join("scenario.toml"))?;
     let avg = load_blocks(dir, &scenario)?;
     let st = avg.state();
     let bl = (st.t1 - st.t0) / st.n_blocks as f64;
     let t_blocks: Vec<f64> = (0..st.n_blocks).map(|b| st.t0 + b as f64 * bl).collect();
     let steady = metrics.steady.as_ref().and_then(|d| d.start_time());
     let from = start_block(&scenario, steady, &t_blocks);
-    let fields = averager_from_block(&avg, from)
-        .map_err(other)?
-        .fields()
-        .map_err(other)?;
+    let fields = averager_from_block(&avg, from)?.fields()?;
     Ok((scenario, fields))
 }
 
@@ -301,5 +374,5 @@ pub fn write_fields(dir: &Path, fields: &Fields, scenario: &Scenario) -> Result<
         ("scenario", format!("\"{}\"", scenario.name)),
     ];
     let meta = fields.meta.to_json(&extra);
-    crate::fields_out::write_all(dir, fields, &meta).map_err(other)
+    Ok(crate::fields_out::write_all(dir, fields, &meta)?)
 }

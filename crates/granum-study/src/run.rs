@@ -29,22 +29,128 @@ use std::time::Instant;
 pub const CHECKPOINT_KIND: &str = "checkpoint";
 pub const CHECKPOINT_VERSION: u32 = 1;
 
-/// Errors of a run.
+/// Errors of a run, of a point's products and of their re-analysis.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
+    /// The engine stopped (unstable step, lost particle, …).
     #[error(transparent)]
     Dem(#[from] granum_dem::DemError),
+    /// File system error.
     #[error("{path}: {source}")]
     Io {
+        /// File or directory.
         path: PathBuf,
+        /// Cause.
         source: std::io::Error,
     },
+    /// A container file could not be written or read.
     #[error(transparent)]
     Container(#[from] ContainerError),
+    /// A checkpoint's state could not be decoded.
     #[error("{path}: {source}")]
-    State { path: PathBuf, source: StateError },
-    #[error("{0}")]
-    Other(String),
+    State {
+        /// The checkpoint.
+        path: PathBuf,
+        /// Cause.
+        source: StateError,
+    },
+    /// A payload other than a checkpoint could not be decoded.
+    #[error("{path}: {source}")]
+    Decode {
+        /// The file.
+        path: PathBuf,
+        /// Cause.
+        source: DecodeError,
+    },
+    /// A JSON file could not be written or read.
+    #[error("{path}: {source}")]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// Cause.
+        source: serde_json::Error,
+    },
+    /// A scenario could not be read.
+    #[error(transparent)]
+    Scenario(#[from] granum_io::scenario::ScenarioError),
+    /// A snapshot series could not be written.
+    #[error(transparent)]
+    Snapshot(#[from] granum_io::vtu::VtuError),
+    /// A checkpoint belongs to another scenario than the run directory's.
+    #[error(
+        "{checkpoint}: the checkpoint belongs to a different scenario than {scenario}; \
+         resume with the run's own scenario.toml or start a new directory"
+    )]
+    ScenarioMismatch {
+        /// The checkpoint.
+        checkpoint: PathBuf,
+        /// The run's scenario file.
+        scenario: PathBuf,
+    },
+    /// There is no checkpoint to resume from.
+    #[error("{dir}: no checkpoint to resume from")]
+    NoCheckpoint {
+        /// The run directory.
+        dir: PathBuf,
+    },
+    /// The coarse graining was set up wrongly or has nothing to give.
+    #[error("coarse graining: {0}")]
+    Cg(#[from] granum_cg::CgError),
+    /// A CG sample could not be added.
+    #[error("coarse graining at t = {time}: {source}")]
+    CgSample {
+        /// Simulated time of the sample.
+        time: f64,
+        /// Cause.
+        source: granum_cg::CgError,
+    },
+    /// A sample file is damaged.
+    #[error("{path}: {problem}")]
+    SampleFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// A field the analysis needs is not among the CG fields.
+    #[error("field {0} missing")]
+    MissingField(&'static str),
+    /// The steady-state detection got malformed series.
+    #[error(transparent)]
+    Steady(#[from] crate::analysis::steady::SteadyError),
+    /// The fields could not be analysed.
+    #[error(transparent)]
+    Analysis(#[from] crate::analysis::AnalysisError),
+    /// A point's files could not be written or read.
+    #[error(transparent)]
+    Campaign(#[from] crate::campaign::CampaignError),
+    /// The fields could not be written.
+    #[error(transparent)]
+    Fields(#[from] crate::fields_out::FieldsOutError),
+    /// A directory is not that of a finished run.
+    #[error("{dir} is not a finished run: {source}")]
+    NotFinished {
+        /// The directory.
+        dir: PathBuf,
+        /// Why its summary could not be read.
+        source: Box<RunError>,
+    },
+    /// A run stored no samples to coarse-grain again.
+    #[error(
+        "{dir} has no stored samples ({path}): run with `output.store_samples = true` in the scenario"
+    )]
+    NoStoredSamples {
+        /// The run directory.
+        dir: PathBuf,
+        /// The sample file looked for.
+        path: PathBuf,
+    },
+    /// A shared bed's fill ended without its stage file.
+    #[error("{dir}: the bed was not made (no stage file after the fill)")]
+    BedNotMade {
+        /// The bed directory.
+        dir: PathBuf,
+    },
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
@@ -356,11 +462,8 @@ pub fn run_cell(
     if snap_every != u64::MAX {
         fs::create_dir_all(&snap_dir).map_err(io_err(&snap_dir))?;
         // frames written after the checkpoint are dropped from the index
-        let mut series = SnapshotSeries::open(&snap_dir, run.stage.name())
-            .map_err(|e| RunError::Other(e.to_string()))?;
-        series
-            .retain_until(run.sim.time())
-            .map_err(|e| RunError::Other(e.to_string()))?;
+        let mut series = SnapshotSeries::open(&snap_dir, run.stage.name())?;
+        series.retain_until(run.sim.time())?;
     }
     let mut checkpoints = 0u64;
     let t_start = Instant::now();
@@ -435,7 +538,7 @@ pub fn run_cell(
                 });
                 let t = Instant::now();
                 if finished != Stage::Shear {
-                    let p = dir.join(format!("stage_{}.bin", finished.name()));
+                    let p = stage_file(dir, finished);
                     book.wall_seconds = wall_before + t_start.elapsed().as_secs_f64();
                     write_checkpoint(&p, &run, &book, &resolved, sampler)?;
                 }
@@ -553,17 +656,30 @@ pub fn run_cell(
         resumed: book.resumed,
         state_digest: format!("{:016x}", state_digest(&state)),
     };
-    let json =
-        serde_json::to_string_pretty(&summary).map_err(|e| RunError::Other(e.to_string()))?;
-    container::write_file_atomic(&dir.join("run.json"), |w| w.write_all(json.as_bytes()))?;
+    let run_json = dir.join("run.json");
+    let json = serde_json::to_string_pretty(&summary).map_err(|source| RunError::Json {
+        path: run_json.clone(),
+        source,
+    })?;
+    container::write_file_atomic(&run_json, |w| w.write_all(json.as_bytes()))?;
     Ok(RunOutcome::Finished(summary))
+}
+
+/// The state file `dir/stage_<stage>.bin` written at the end of `stage`.
+pub fn stage_file(dir: &Path, stage: Stage) -> PathBuf {
+    dir.join(format!("stage_{}.bin", stage.name()))
+}
+
+/// Whether the run in `dir` has finished (its run.json is written).
+pub fn is_finished(dir: &Path) -> bool {
+    dir.join("run.json").is_file()
 }
 
 /// Reads run.json of a finished run.
 pub fn read_summary(dir: &Path) -> Result<RunSummary, RunError> {
     let p = dir.join("run.json");
     let text = fs::read_to_string(&p).map_err(io_err(&p))?;
-    serde_json::from_str(&text).map_err(|e| RunError::Other(format!("{}: {e}", p.display())))
+    serde_json::from_str(&text).map_err(|source| RunError::Json { path: p, source })
 }
 
 fn write_snapshot(dir: &Path, run: &CellRun, index: u64) -> Result<(), RunError> {
@@ -582,11 +698,8 @@ fn write_snapshot(dir: &Path, run: &CellRun, index: u64) -> Result<(), RunError>
         angular_velocity: &omega,
         force: &force,
     };
-    let mut series =
-        SnapshotSeries::open(dir, run.stage.name()).map_err(|e| RunError::Other(e.to_string()))?;
-    series
-        .write_frame(index, &frame)
-        .map_err(|e| RunError::Other(e.to_string()))?;
+    let mut series = SnapshotSeries::open(dir, run.stage.name())?;
+    series.write_frame(index, &frame)?;
     Ok(())
 }
 
@@ -740,12 +853,10 @@ fn decode_checkpoint(
     let mut d = Decoder::new(&bytes);
     let saved = d.get_str().map_err(|e| st(e.into()))?;
     if resolved.is_some_and(|r| !same_scenario(r, saved)) {
-        return Err(RunError::Other(format!(
-            "{}: the checkpoint belongs to a different scenario than {}; \
-             resume with the run's own scenario.toml or start a new directory",
-            path.display(),
-            path.with_file_name("scenario.toml").display()
-        )));
+        return Err(RunError::ScenarioMismatch {
+            checkpoint: path.to_path_buf(),
+            scenario: path.with_file_name("scenario.toml"),
+        });
     }
     let state = decode_cell_state(&mut d).map_err(st)?;
     let timeseries_len = d.get_u64().map_err(|e| st(e.into()))?;
@@ -795,11 +906,11 @@ fn load_checkpoint(
                 }
                 return Ok(r);
             }
-            Err(e @ RunError::Other(_)) => return Err(e),
+            Err(e @ RunError::ScenarioMismatch { .. }) => return Err(e),
             Err(e) => last_err = Some(e),
         }
     }
-    Err(last_err.unwrap_or_else(|| {
-        RunError::Other(format!("{}: no checkpoint to resume from", dir.display()))
+    Err(last_err.unwrap_or_else(|| RunError::NoCheckpoint {
+        dir: dir.to_path_buf(),
     }))
 }
