@@ -377,6 +377,26 @@ impl Preset {
         }
     }
 
+    /// The cell preset of this study preset (the same name).
+    pub fn cell(self) -> granum_io::scenario::Preset {
+        use granum_io::scenario::Preset as Cell;
+        match self {
+            Preset::Smoke => Cell::Smoke,
+            Preset::Quick => Cell::Quick,
+            Preset::Paper => Cell::Paper,
+        }
+    }
+
+    /// The study preset of a cell preset (the same name).
+    pub fn of_cell(cell: granum_io::scenario::Preset) -> Self {
+        use granum_io::scenario::Preset as Cell;
+        match cell {
+            Cell::Smoke => Preset::Smoke,
+            Cell::Quick => Preset::Quick,
+            Cell::Paper => Preset::Paper,
+        }
+    }
+
     /// The varied values of `c` in this preset, ascending.
     pub fn values(self, c: Campaign) -> Vec<Coef> {
         match self {

@@ -5,16 +5,20 @@
 #![allow(clippy::result_large_err)]
 
 pub mod analysis;
+pub mod bench;
 pub mod campaign;
 pub mod cell;
 pub mod cgrun;
 pub mod checkpoint;
+pub mod convert;
 pub mod fields_out;
 pub mod findings;
 pub mod fit;
 pub mod layout;
+pub mod lock;
 pub mod point;
 pub mod reference;
+pub mod report;
 pub mod rng;
 pub mod run;
 pub mod samples;
@@ -22,4 +26,5 @@ pub mod scheduler;
 pub mod sizing;
 pub mod slurm_queue;
 pub mod status;
+pub mod study;
 pub mod study_record;

@@ -666,6 +666,46 @@ impl Slurm {
         Ok(s)
     }
 
+    /// What a submission for `n_points` points of `study_dir` would ask for, without
+    /// writing or submitting anything: the `#SBATCH` lines of the array script
+    /// (points run by `command`) and of the collect job, and the sbatch commands.
+    pub fn preview(
+        &self,
+        n_points: usize,
+        study_dir: &Path,
+        command: &PointCommand,
+    ) -> Result<String, SchedulerError> {
+        let dir = absolute(&study_dir.join(SLURM_DIR))?;
+        let logs = dir.join("logs");
+        let array = self.script(n_points, &dir.join(SLURM_LIST), &logs, command)?;
+        let sbatch = |t: &str| -> String {
+            t.lines()
+                .filter(|l| l.starts_with("#SBATCH"))
+                .map(|l| format!("  {l}\n"))
+                .collect()
+        };
+        let mut s = format!(
+            "\nSLURM job array ({n_points} tasks), {}/{SLURM_SCRIPT}:\n{}",
+            dir.display(),
+            sbatch(&array)
+        );
+        if let Some(c) = &self.collect {
+            let collect = self.collect_script(&logs, c)?;
+            s += &format!(
+                "\ncollect job, {}/{SLURM_COLLECT_SCRIPT}:\n{}",
+                dir.display(),
+                sbatch(&collect)
+            );
+        }
+        s += &format!("\nsubmitted as:\n  sbatch --parsable {SLURM_SCRIPT}\n");
+        if self.collect.is_some() {
+            s += &format!(
+                "  sbatch --parsable --dependency=afterany:<array job id> {SLURM_COLLECT_SCRIPT}\n"
+            );
+        }
+        Ok(s)
+    }
+
     /// Writes `study_dir/slurm/points.txt`, `study_dir/slurm/array.sh` and, with a
     /// collect command, `study_dir/slurm/collect.sh` (executable), and creates the log
     /// folder. Returns (script, list).

@@ -121,6 +121,60 @@ pub fn slurm_mem(mib: u64) -> String {
     }
 }
 
+/// A request that is either sized here (`auto`) or given as it is.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum Limit {
+    /// Sized from the work ([`job_size`]).
+    #[default]
+    Auto,
+    /// Given as it is (SLURM syntax, e.g. `12:00:00` or `4G`).
+    Given(String),
+}
+
+impl Limit {
+    /// The given value, or `auto()` for [`Limit::Auto`].
+    pub fn or_else(&self, auto: impl FnOnce() -> String) -> String {
+        match self {
+            Limit::Auto => auto(),
+            Limit::Given(v) => v.clone(),
+        }
+    }
+}
+
+impl std::str::FromStr for Limit {
+    type Err = std::convert::Infallible;
+
+    /// `auto` is [`Limit::Auto`]; anything else is given as it is.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(if s == "auto" {
+            Limit::Auto
+        } else {
+            Limit::Given(s.to_string())
+        })
+    }
+}
+
+impl std::fmt::Display for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Limit::Auto => f.write_str("auto"),
+            Limit::Given(v) => f.write_str(v),
+        }
+    }
+}
+
+/// Free particles of the speed measurement behind `auto` time limits.
+pub const SPEED_PARTICLES: usize = 3000;
+/// Timed steps of that measurement (also its untimed settling steps).
+pub const SPEED_STEPS: u64 = 300;
+
+/// Engine speed at `threads`, particle-steps/s: a short run of the `granum bench
+/// engine` workload (a settled packing, the full contact law) on this machine.
+pub fn measure_speed(threads: usize) -> f64 {
+    let mut sim = granum_dem::bench::engine_workload(SPEED_PARTICLES, threads, SPEED_STEPS);
+    granum_dem::bench::time_steps(&mut sim, SPEED_STEPS).particle_steps_per_s
+}
+
 /// Parses SLURM's `--time` forms `MM`, `MM:SS`, `HH:MM:SS`, `D-HH`, `D-HH:MM`,
 /// `D-HH:MM:SS` into seconds (None for anything else, e.g. `UNLIMITED`).
 pub fn parse_slurm_time(t: &str) -> Option<u64> {
@@ -189,5 +243,15 @@ mod tests {
         assert_eq!(parse_slurm_time("1:2:3:4"), None);
         assert_eq!(slurm_mem(2048), "2G");
         assert_eq!(slurm_mem(320), "320M");
+    }
+
+    #[test]
+    fn auto_or_given() {
+        assert_eq!("auto".parse::<Limit>().unwrap(), Limit::Auto);
+        let g: Limit = "4G".parse().unwrap();
+        assert_eq!(g, Limit::Given("4G".into()));
+        assert_eq!(g.or_else(|| "x".into()), "4G");
+        assert_eq!(Limit::Auto.or_else(|| "x".into()), "x");
+        assert_eq!(g.to_string(), "4G");
     }
 }

@@ -5,7 +5,8 @@
 //! The rules, first match wins:
 //!
 //! 1. `done` marker and readable `metrics.json`: **done** (elapsed: run.json's wall time);
-//! 2. the point lock names a live process on this host: **running**;
+//! 2. a live process holds the point lock (an OS file lock, released when its
+//!    process ends, see [`crate::lock`]): **running**;
 //! 3. the point's latest array task is pending / running in the queue: **queued** /
 //!    **running**; ended otherwise than completed, or completed without products:
 //!    **failed**;
@@ -29,8 +30,8 @@ use crate::scheduler::POINT_LOG;
 use crate::slurm_queue::{QueueError, TaskState};
 use crate::study_record::StudyRecord;
 
-/// Lock file of a point being run (first line: the owner's pid; second: its host).
-pub const POINT_LOCK: &str = ".granum-point.lock";
+/// Lock file of a point being run (see [`crate::lock`]).
+pub use crate::lock::POINT_LOCK;
 /// Record the array script writes when a task's command ends (`key=value` words).
 pub const TASK_RECORD: &str = ".granum-slurm-task";
 
@@ -192,44 +193,6 @@ fn mtime_unix(p: &Path) -> Option<f64> {
         .map(|d| d.as_secs_f64())
 }
 
-/// This machine's host name (`/proc/sys/kernel/hostname`, else `HOSTNAME`).
-pub fn host_name() -> String {
-    fs::read_to_string("/proc/sys/kernel/hostname")
-        .map(|s| s.trim().to_string())
-        .ok()
-        .filter(|s| !s.is_empty())
-        .or_else(|| std::env::var("HOSTNAME").ok())
-        .unwrap_or_default()
-}
-
-/// True when process `pid` exists here and is not a zombie.
-pub fn process_alive(pid: &str) -> bool {
-    if pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) {
-        return false;
-    }
-    match fs::read_to_string(format!("/proc/{pid}/stat")) {
-        // the state letter follows the parenthesised command name
-        Ok(stat) => stat
-            .rsplit_once(')')
-            .and_then(|(_, rest)| rest.split_whitespace().next())
-            .is_some_and(|state| state != "Z" && state != "X"),
-        Err(_) => false,
-    }
-}
-
-/// The pid of the live process on this host holding the lock `path`, if any.
-pub fn live_lock_owner(path: &Path) -> Option<String> {
-    let text = fs::read_to_string(path).ok()?;
-    let mut lines = text.lines();
-    let pid = lines.next()?.trim().to_string();
-    if let Some(host) = lines.next().map(str::trim).filter(|h| !h.is_empty()) {
-        if host != host_name() {
-            return None;
-        }
-    }
-    process_alive(&pid).then_some(pid)
-}
-
 /// The `key=value` words of a task record.
 fn task_record(dir: &Path) -> BTreeMap<String, String> {
     fs::read_to_string(dir.join(TASK_RECORD))
@@ -330,10 +293,10 @@ pub fn study_status(
             p.state = State::Done;
             p.elapsed_s = crate::run::read_summary(&dir).ok().map(|r| r.wall_seconds);
             p.detail = "metrics.json written".into();
-        } else if let Some(pid) = live_lock_owner(&dir.join(POINT_LOCK)) {
+        } else if let Some(owner) = crate::lock::holder(&dir.join(POINT_LOCK)) {
             p.state = State::Running;
             p.elapsed_s = mtime_unix(&dir.join(POINT_LOCK)).map(|t| now - t);
-            p.detail = format!("process {pid}");
+            p.detail = owner.describe();
         } else if let Some((s, k)) = sub {
             let tasks = cache
                 .entry(s.array_job.clone())

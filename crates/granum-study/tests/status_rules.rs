@@ -1,11 +1,12 @@
 //! `study_status` decides each point's state by its rules, with a queue that answers
-//! from a table (no SLURM needed): done from products, running from a live lock,
+//! from a table (no SLURM needed): done from products, running from a held lock,
 //! queued / running / failed from the queue, failed from a log, else not started.
 
 use std::collections::BTreeMap;
 use std::fs;
 
 use granum_study::campaign::{Plan, Preset};
+use granum_study::lock::{host_name, DirLock};
 use granum_study::slurm_queue::{QueueError, TaskState};
 use granum_study::status::{study_status, Queue, State, POINT_LOCK};
 use granum_study::study_record::{StudyRecord, Submission};
@@ -57,16 +58,8 @@ fn each_rule_decides_a_state() {
         time_limit: "00:10:00".into(),
         speed: Some(1e6),
     });
-    // point 0: not in any submission, run here: its lock names this live process
-    fs::write(
-        study.join(&dirs[0]).join(POINT_LOCK),
-        format!(
-            "{}\n{}\n",
-            std::process::id(),
-            granum_study::status::host_name()
-        ),
-    )
-    .unwrap();
+    // point 0: not in any submission, run here: this process holds its lock
+    let lock = DirLock::point(&study.join(&dirs[0])).unwrap();
     // point 3 (task 2): failed in the queue, with an error in its log
     fs::write(
         study.join(&dirs[3]).join("point.log"),
@@ -85,9 +78,11 @@ fn each_rule_decides_a_state() {
         states,
         [State::Running, State::Queued, State::Running, State::Failed]
     );
-    assert!(st.points[0]
-        .detail
-        .contains(&std::process::id().to_string()));
+    assert_eq!(
+        st.points[0].detail,
+        format!("process {} on host {}", std::process::id(), host_name())
+    );
+    assert!(st.points[0].elapsed_s.is_some_and(|e| e >= 0.0));
     assert_eq!(st.points[1].detail, "pending (Resources)");
     assert_eq!(st.points[2].elapsed_s, Some(40.0));
     assert!(st.points[3].detail.contains("exit 1:0"));
@@ -99,11 +94,17 @@ fn each_rule_decides_a_state() {
         .starts_with("4 points: 0 done, 2 running, 1 queued, 1 failed, 0 not started"));
     assert!(st.remaining_s.is_some_and(|r| r > 0.0));
 
-    // a lock of another host does not count as running here; the queue that has
-    // forgotten the array leaves an unattempted point not started
+    // released, the lock says nothing runs the point any more
+    drop(lock);
+    let st = study_status(study, &rec, &plan, &scn, &q);
+    assert_eq!(st.points[0].state, State::NotStarted);
+
+    // a lock file left behind by a process that ended (no OS lock on it) does not
+    // count as running, whatever it names; the queue that has forgotten the array
+    // leaves an unattempted point not started
     fs::write(
         study.join(&dirs[0]).join(POINT_LOCK),
-        "1\nsome-other-host\n",
+        format!("{}\n{}\n", std::process::id(), host_name()),
     )
     .unwrap();
     let mut rec2 = rec.clone();

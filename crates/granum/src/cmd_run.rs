@@ -1,97 +1,60 @@
 //! `granum run` and `granum preset`.
 
+use crate::args::{Mu, PresetArgs, RunArgs, StopStage};
 use crate::progress::Progress;
 use anyhow::{bail, Context, Result};
-use granum_io::scenario::{preset_toml, Preset, Scenario};
+use granum_io::scenario::preset_toml;
+use granum_study::cell::Stage;
+use granum_study::point::{RunTarget, ScenarioSource};
 use granum_study::run::RunOptions;
-use std::path::PathBuf;
 
-pub fn preset(name: &str) -> Result<()> {
-    let p = Preset::from_name(name).map_err(|e| anyhow::anyhow!("{e}"))?;
-    print!("{}", preset_toml(p));
+/// `granum preset NAME`.
+pub fn preset(a: PresetArgs) -> Result<()> {
+    print!("{}", preset_toml(a.name.cell()));
     Ok(())
 }
 
-pub fn load_scenario(file: Option<PathBuf>, preset: Option<String>) -> Result<Scenario> {
-    match (file, preset) {
-        (Some(f), _) => Scenario::from_file(&f).map_err(|e| anyhow::anyhow!("{e}")),
-        (None, Some(p)) => Ok(Preset::from_name(&p)
-            .map_err(|e| anyhow::anyhow!("{e}"))?
-            .scenario()),
+/// `granum run`.
+pub fn run(a: RunArgs) -> Result<()> {
+    let source = match (a.scenario, a.preset) {
+        (Some(f), _) => Some(ScenarioSource::File(f)),
+        (None, Some(p)) => Some(ScenarioSource::Preset(p.cell())),
+        (None, None) => None,
+    };
+    let mut target = match (a.resume, source) {
+        (Some(dir), _) => RunTarget::resume(&dir)?,
+        (None, Some(s)) => {
+            let t = RunTarget::new(&s, a.out)?;
+            if t.continued {
+                eprintln!("continuing the run in {}", t.dir.display());
+            }
+            t
+        }
         (None, None) => bail!("give a scenario file or --preset smoke|quick|paper"),
-    }
-}
-
-pub fn run(
-    scenario: Option<PathBuf>,
-    preset: Option<String>,
-    out: Option<PathBuf>,
-    resume: Option<PathBuf>,
-    threads: usize,
-    mu: Option<Vec<f64>>,
-    until: Option<String>,
-    from: Option<PathBuf>,
-) -> Result<()> {
-    let until = match until.as_deref() {
-        None => None,
-        Some(s) => match granum_study::cell::Stage::from_name(s) {
-            Some(st @ (granum_study::cell::Stage::Walls | granum_study::cell::Stage::Fill)) => {
-                Some(st)
-            }
-            _ => bail!("--until {s}: expected walls or fill (the shear stage ends the run anyway)"),
-        },
     };
-    let (dir, mut scn) = match resume {
-        Some(dir) => {
-            let f = dir.join("scenario.toml");
-            let s = Scenario::from_file(&f).map_err(|e| anyhow::anyhow!("{e}"))?;
-            (dir, s)
-        }
-        None => {
-            let s = load_scenario(scenario, preset)?;
-            let dir = out.unwrap_or_else(|| PathBuf::from(format!("run-{}", s.name)));
-            // an existing run directory is continued with its own scenario
-            let own = dir.join("scenario.toml");
-            if own.exists() && granum_study::run::has_checkpoint(&dir) {
-                eprintln!("continuing the run in {}", dir.display());
-                let s = Scenario::from_file(&own).map_err(|e| anyhow::anyhow!("{e}"))?;
-                (dir, s)
-            } else {
-                (dir, s)
-            }
-        }
-    };
-    if let Some(m) = mu {
-        if m.len() != 3 {
-            bail!("--mu needs three values mu_s,mu_r,mu_t, got {}", m.len());
-        }
-        scn.contact.mu_s = m[0];
-        scn.contact.mu_r = m[1];
-        scn.contact.mu_t = m[2];
-        scn.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    if let Some(Mu(mu)) = a.mu {
+        target.set_friction(mu)?;
     }
-    let mut prog = Progress::new(&scn.name);
+    let until = a.until.map(StopStage::stage);
+    let dir = target.dir.clone();
+    let mut prog = Progress::new(&target.scenario.name);
     let mut cb = |p: &granum_study::run::ProgressInfo| prog.show(p);
     let opts = RunOptions {
-        threads,
+        threads: a.threads,
         progress: Some(&mut cb),
         until,
-        from,
+        from: a.from,
         ..Default::default()
     };
-    let metrics = granum_study::point::run_point(&dir, &scn, opts)
+    let metrics = granum_study::point::run_point(&dir, &target.scenario, opts)
         .with_context(|| format!("run in {}", dir.display()))?;
     prog.finish();
-    if !dir.join("run.json").exists() {
+    if !granum_study::run::is_finished(&dir) {
         eprintln!(
             "stopped after the {} stage; its state is {} (continue with `granum run --resume {}`, \
              or start other runs from it with --from)",
             until.map(|s| s.name()).unwrap_or("current"),
-            dir.join(format!(
-                "stage_{}.bin",
-                until.map(|s| s.name()).unwrap_or("fill")
-            ))
-            .display(),
+            granum_study::run::stage_file(&dir, until.unwrap_or(Stage::Fill)).display(),
             dir.display()
         );
         return Ok(());

@@ -176,11 +176,7 @@ fn a_second_study_on_the_same_directory_is_refused() {
     let out = tmp.path().join("s");
     std::fs::create_dir_all(&out).unwrap();
     // a live process holds the lock: this test process itself
-    std::fs::write(
-        out.join(".granum-study.lock"),
-        format!("{}\n", std::process::id()),
-    )
-    .unwrap();
+    let lock = granum_study::lock::DirLock::study(&out).unwrap();
     let o = granum()
         .args(["study", "--preset", "smoke", "--collect", "--out"])
         .arg(&out)
@@ -189,6 +185,18 @@ fn a_second_study_on_the_same_directory_is_refused() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("in use by another granum study"), "{err}");
+    assert!(
+        err.contains(&format!("process {}", std::process::id())),
+        "{err}"
+    );
+    // released, the directory is free again
+    drop(lock);
+    let o = granum()
+        .args(["study", "--preset", "smoke", "--collect", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 #[test]
@@ -198,11 +206,19 @@ fn a_point_held_by_a_live_process_is_not_run_twice() {
     let plan = Plan::new(Preset::Smoke);
     let dirs = plan.write_point_dirs(tmp.path()).unwrap();
     let dir = &dirs[0];
-    std::fs::write(
-        dir.join(".granum-point.lock"),
-        format!("{}\n", std::process::id()),
-    )
-    .unwrap();
+    let _lock = granum_study::lock::DirLock::point(dir).unwrap();
+    // --status sees it running while the lock is held
+    let mut rec = granum_study::study_record::StudyRecord::new("smoke");
+    rec.select(&[dir.file_name().unwrap().to_string_lossy().into_owned()]);
+    rec.write(tmp.path()).unwrap();
+    let o = granum()
+        .args(["study", "--json", "--status"])
+        .arg(tmp.path())
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["points"][0]["state"], "running", "{v}");
+    assert_eq!(o.status.code(), Some(3));
     let o = granum()
         .args(["run-point"])
         .arg(dir)

@@ -1,16 +1,56 @@
-//! Builds the study's report (figures 3-7, report.html, report.md) from the
-//! finished products of the points.
+//! The study's report assembled from the finished products of its points: the
+//! results table (`study.csv`), the master-curve fit (`master_curve.json`) and
+//! the plain report model of [`granum_plot`] (figures 3-7, the findings, the
+//! band table, coverage, steady-state decisions, settings), which
+//! [`granum_plot::render_all`] draws.
+//!
+//! Which runs the figures show: Fig. 3 (the normalised strain-rate map, computed
+//! again from the point's block accumulator) shows the reference point A_0.5,
+//! else B_0, C_0 or F_0, else the first point with results; Fig. 5 the points of
+//! [`granum_plot::FIG5_RUNS`] that have results.
 
-use anyhow::Result;
+use std::path::{Path, PathBuf};
+
 use granum_plot::{
     AltMeasures, BandSeries, LogFit, Map2d, MasterFit, Profile, ReportSection, StudyPoint,
     StudyReport,
 };
-use granum_study::analysis::{normalised_strain_rate, AnalysisOptions};
-use granum_study::campaign::{read_metrics, NamedPoint, Plan, StudyRow};
-use granum_study::findings::{findings, Measure};
-use granum_study::point::{window_fields, xz_fields};
-use std::path::{Path, PathBuf};
+
+use crate::analysis::{normalised_strain_rate, AnalysisOptions};
+use crate::campaign::{
+    collect_rows_replicated, read_metrics, write_csv, CampaignError, NamedPoint, Plan, Preset,
+    StudyRow, STUDY_CSV,
+};
+use crate::findings::{findings, Measure};
+use crate::fit::MasterCurve;
+use crate::point::{window_fields, xz_fields};
+
+/// File of the master-curve fit.
+pub const MASTER_CURVE_FILE: &str = "master_curve.json";
+
+/// Errors of the table and the report.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The results table could not be written.
+    #[error(transparent)]
+    Table(#[from] CampaignError),
+    /// The fit could not be serialised.
+    #[error("{path}: {source}")]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// Cause.
+        source: serde_json::Error,
+    },
+    /// A file could not be written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Cause.
+        source: std::io::Error,
+    },
+}
 
 fn nan(v: Option<f64>) -> f64 {
     v.unwrap_or(f64::NAN)
@@ -23,6 +63,7 @@ fn point_dir(out: &Path, name: &str) -> Option<PathBuf> {
 }
 
 /// How the study's runs were made (shown in the report's settings).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Design {
     /// Independent runs per point.
     pub replicas: u32,
@@ -30,14 +71,92 @@ pub struct Design {
     pub shared_bed: bool,
 }
 
-/// Writes the figures and reports into `out`; returns the path of report.html.
-pub fn write_report(
+/// The collected study: its table and its report, ready to draw.
+#[derive(Debug, Clone)]
+pub struct Collected {
+    /// One row per named point (replica means).
+    pub rows: Vec<StudyRow>,
+    /// The report model.
+    pub report: StudyReport,
+    /// The results table written.
+    pub table: PathBuf,
+}
+
+impl Collected {
+    /// Named points with results.
+    pub fn with_results(&self) -> usize {
+        self.rows.iter().filter(|r| r.s_over_d.is_some()).count()
+    }
+}
+
+/// Collects the study in `out` from whatever points have finished: writes
+/// `study.csv` and `master_curve.json` and assembles the report model.
+pub fn collect(
     out: &Path,
-    preset: &str,
+    preset: Preset,
+    plan: &Plan,
+    design: Design,
+) -> Result<Collected, ReportError> {
+    let rows = collect_rows_replicated(plan, out, design.replicas.max(1));
+    let table = out.join(STUDY_CSV);
+    write_csv(&table, &rows)?;
+    let report = build_report(out, preset, plan, &rows, design)?;
+    Ok(Collected {
+        rows,
+        report,
+        table,
+    })
+}
+
+/// The normalised strain-rate map of Fig. 3 from the first of the reference
+/// points (A_0.5, B_0, C_0, F_0), then of `rows`, whose products allow it, with
+/// the analysis window in z it was measured in.
+pub fn strain_rate_map(out: &Path, rows: &[StudyRow]) -> Option<(Map2d, (f64, f64))> {
+    let mut map_from: Vec<String> = ["A_0.5", "B_0", "C_0", "F_0"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    map_from.extend(rows.iter().map(|r| r.name.clone()));
+    map_from.into_iter().find_map(|name| {
+        let dir = point_dir(out, &name)?;
+        let m = read_metrics(&dir).ok()?;
+        let (_scn, fields) = window_fields(&dir, &m).ok()?;
+        let xf = xz_fields(&fields).ok()?;
+        let opts: AnalysisOptions = m.options.clone();
+        let g = normalised_strain_rate(&xf, &opts).ok()?;
+        let map = Map2d {
+            name,
+            x: xf.x.clone(),
+            z: xf.z.clone(),
+            values: g,
+            label: "normalised strain rate".into(),
+            unit: "1".into(),
+        };
+        Some((map, (opts.z_window[0], opts.z_window[1])))
+    })
+}
+
+/// Fits the master curve to `rows` and writes it to `out/master_curve.json`.
+pub fn write_master_curve(out: &Path, rows: &[StudyRow]) -> Result<MasterCurve, ReportError> {
+    let mc = crate::fit::master_curve_of_rows(rows);
+    let path = out.join(MASTER_CURVE_FILE);
+    let json = serde_json::to_string_pretty(&mc).map_err(|source| ReportError::Json {
+        path: path.clone(),
+        source,
+    })?;
+    std::fs::write(&path, json).map_err(|source| ReportError::Io { path, source })?;
+    Ok(mc)
+}
+
+/// The report model of the study in `out` from its table `rows`; writes
+/// `master_curve.json` on the way.
+pub fn build_report(
+    out: &Path,
+    preset: Preset,
     plan: &Plan,
     rows: &[StudyRow],
     design: Design,
-) -> Result<PathBuf> {
+) -> Result<StudyReport, ReportError> {
     let mut rep = StudyReport::new(format!("granum study, preset {preset}"));
     for r in rows {
         rep.points.push(StudyPoint {
@@ -62,7 +181,7 @@ pub fn write_report(
             },
         });
     }
-    let mc = granum_study::fit::master_curve_of_rows(rows);
+    let mc = write_master_curve(out, rows)?;
     rep.sections.push(findings_section(rows, &mc));
     rep.sections.push(band_section(rows));
     rep.sections.push(missing_section(plan, rows));
@@ -114,35 +233,10 @@ pub fn write_report(
             band_edges: Some((m.band_left.value, m.band_right.value)),
         });
     }
-    // Fig. 3: the reference point, else the first point with results
-    let mut map_from: Vec<String> = ["A_0.5", "B_0", "C_0", "F_0"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    map_from.extend(rows.iter().map(|r| r.name.clone()));
-    for name in map_from {
-        let Some(dir) = point_dir(out, &name) else {
-            continue;
-        };
-        let Ok(m) = read_metrics(&dir) else { continue };
-        let Ok((_scn, fields)) = window_fields(&dir, &m) else {
-            continue;
-        };
-        let Ok(xf) = xz_fields(&fields) else { continue };
-        let opts: AnalysisOptions = m.options.clone();
-        let Ok(g) = normalised_strain_rate(&xf, &opts) else {
-            continue;
-        };
-        rep.strain_rate_map = Some(Map2d {
-            name: name.clone(),
-            x: xf.x.clone(),
-            z: xf.z.clone(),
-            values: g,
-            label: "normalised strain rate".into(),
-            unit: "1".into(),
-        });
-        rep.analysis_window = Some((opts.z_window[0], opts.z_window[1]));
-        break;
+    // Fig. 3
+    if let Some((map, window)) = strain_rate_map(out, rows) {
+        rep.strain_rate_map = Some(map);
+        rep.analysis_window = Some(window);
     }
     // master curve
     if let Some(f) = &mc.power_law {
@@ -177,14 +271,12 @@ pub fn write_report(
         rep.notes
             .push(format!("master curve (log form) not fitted: {e}"));
     }
-    let fit_json = serde_json::to_string_pretty(&mc)?;
-    std::fs::write(out.join("master_curve.json"), fit_json)?;
     rep.settings = vec![
-        ("preset".into(), preset.into()),
+        ("preset".into(), preset.name().into()),
         ("granum".into(), env!("CARGO_PKG_VERSION").into()),
         ("named points".into(), plan.named_count().to_string()),
         ("distinct points".into(), plan.distinct_count().to_string()),
-        ("results table".into(), "study.csv".into()),
+        ("results table".into(), STUDY_CSV.into()),
         (
             "replicas".into(),
             if design.replicas > 1 {
@@ -209,30 +301,27 @@ pub fn write_report(
             },
         ),
     ];
-    let cell = granum_io::scenario::Preset::from_name(preset).map(|p| p.scenario());
-    if let Ok(s) = cell {
-        rep.settings.push((
-            "cell".into(),
-            format!(
-                "W = {} d, L = {} d, H = {} d, wall speed {}, shear time {}, dt = {} t_c",
-                s.geometry.width,
-                s.geometry.length,
-                s.geometry.height,
-                s.walls.velocity,
-                s.stages.shear_time,
-                s.time.dt_over_tc
-            ),
-        ));
-        rep.settings.push((
-            "coarse graining".into(),
-            format!(
-                "Gaussian w = {} d, cutoff {} w, grid {} x {}, sample every {} time units, window start {:?}, {} blocks",
-                s.cg.width, s.cg.cutoff, s.cg.nx, s.cg.nz, s.cg.sample_every, s.cg.window_start, s.cg.n_blocks
-            ),
-        ));
-    }
-    granum_plot::render_all(out, &rep)?;
-    Ok(out.join("report.html"))
+    let s = preset.cell().scenario();
+    rep.settings.push((
+        "cell".into(),
+        format!(
+            "W = {} d, L = {} d, H = {} d, wall speed {}, shear time {}, dt = {} t_c",
+            s.geometry.width,
+            s.geometry.length,
+            s.geometry.height,
+            s.walls.velocity,
+            s.stages.shear_time,
+            s.time.dt_over_tc
+        ),
+    ));
+    rep.settings.push((
+        "coarse graining".into(),
+        format!(
+            "Gaussian w = {} d, cutoff {} w, grid {} x {}, sample every {} time units, window start {:?}, {} blocks",
+            s.cg.width, s.cg.cutoff, s.cg.nx, s.cg.nz, s.cg.sample_every, s.cg.window_start, s.cg.n_blocks
+        ),
+    ));
+    Ok(rep)
 }
 
 fn fmt(v: Option<f64>, digits: usize) -> String {
@@ -252,7 +341,7 @@ fn fmt_pm(v: Option<f64>, e: Option<f64>, digits: usize) -> String {
 
 /// The findings of the study tested on this data, under the study's measure
 /// (time-averaged fields) and the centre-aligned one.
-fn findings_section(rows: &[StudyRow], mc: &granum_study::fit::MasterCurve) -> ReportSection {
+fn findings_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
     let primary = findings(rows, mc, Measure::TimeAveraged);
     // the same tests on the centre-aligned measures (their own fit)
     let aligned_rows: Vec<StudyRow> = rows
@@ -265,7 +354,7 @@ fn findings_section(rows: &[StudyRow], mc: &granum_study::fit::MasterCurve) -> R
             ..r.clone()
         })
         .collect();
-    let mc_aligned = granum_study::fit::master_curve_of_rows(&aligned_rows);
+    let mc_aligned = crate::fit::master_curve_of_rows(&aligned_rows);
     let aligned = findings(&aligned_rows, &mc_aligned, Measure::Aligned);
     let mut rows_out = Vec::new();
     for (f, g) in primary.iter().zip(&aligned) {

@@ -1,0 +1,339 @@
+//! Speed measurements behind `granum bench` (never part of the test suite): the
+//! cost of coarse graining on the fly, the LAMMPS reference case, and a real
+//! study point timed stage by stage with the projection of a full point and of
+//! the study.
+//!
+//! The engine's own benchmark workload is `granum_dem::bench`.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use granum_cg::{CoarseGrainer, Gaussian, Grid, Snapshot, TimeAverager};
+use granum_io::lammps::LammpsData;
+use granum_io::scenario::Scenario;
+
+use crate::campaign::{Plan, Preset};
+use crate::cgrun::{CgSampler, CgSettings};
+use crate::reference::{reference_simulation, BenchModel};
+use crate::run::{run_cell, PhaseTimes, RunError, RunOptions, StagePhases};
+use crate::samples::SampleBuffers;
+
+/// Errors of the benchmarks.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// The engine stopped.
+    #[error(transparent)]
+    Dem(#[from] granum_dem::DemError),
+    /// The coarse graining was set up wrongly.
+    #[error("coarse graining: {0}")]
+    Cg(#[from] granum_cg::CgError),
+    /// A benchmarked run failed.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// The thread pool could not be built.
+    #[error("thread pool: {0}")]
+    Pool(#[from] rayon::ThreadPoolBuildError),
+    /// The scratch directory could not be made.
+    #[error("creating a scratch directory: {0}")]
+    Scratch(std::io::Error),
+    /// An option is out of range.
+    #[error("{0}")]
+    Option(&'static str),
+    /// A benchmark thread panicked.
+    #[error("a benchmark job panicked")]
+    Panicked,
+}
+
+/// The cost of on-the-fly coarse graining relative to the simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CgOverhead {
+    /// Mean seconds per CG sample.
+    pub cg_per_sample: f64,
+    /// Mean seconds of simulation between samples.
+    pub sim_per_sample: f64,
+    /// Particles in a sample.
+    pub particles: usize,
+    /// Contacts in a sample.
+    pub contacts: usize,
+}
+
+impl CgOverhead {
+    /// CG time over simulation time.
+    pub fn ratio(&self) -> f64 {
+        self.cg_per_sample / self.sim_per_sample
+    }
+}
+
+/// Times `samples` CG samples (study grid, w = 1) of the reference state in
+/// `data`, one every `every` steps, on `threads` threads.
+pub fn cg_overhead(
+    data: &LammpsData,
+    every: u64,
+    samples: u64,
+    threads: usize,
+) -> Result<CgOverhead, BenchError> {
+    let mut sim = reference_simulation(data, BenchModel::Full, threads, true)?;
+    let cg = CoarseGrainer::new(Gaussian::new(1.0)?, Grid::study_default());
+    let mut avg = TimeAverager::new(&cg, 0.0, 1e9, 8)?;
+    let mut buf = SampleBuffers::default();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let (mut t_sim, mut t_cg) = (0.0, 0.0);
+    for _ in 0..samples {
+        let t0 = Instant::now();
+        sim.run(every)?;
+        t_sim += t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        pool.install(|| -> Result<(), BenchError> {
+            buf.fill(&sim);
+            let snap = Snapshot {
+                time: sim.time(),
+                particles: &buf.particles,
+                contacts: &buf.contacts,
+            };
+            avg.add_snapshot(&cg, &snap)?;
+            Ok(())
+        })?;
+        t_cg += t1.elapsed().as_secs_f64();
+    }
+    let n = samples.max(1) as f64;
+    Ok(CgOverhead {
+        cg_per_sample: t_cg / n,
+        sim_per_sample: t_sim / n,
+        particles: buf.particles.len(),
+        contacts: buf.contacts.len(),
+    })
+}
+
+/// One timing of the reference case.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellSpeed {
+    /// Threads.
+    pub threads: usize,
+    /// Particles.
+    pub particles: usize,
+    /// Timed steps.
+    pub steps: u64,
+    /// Seconds they took.
+    pub seconds: f64,
+    /// Contacts per flow particle at the end.
+    pub contacts_per_flow_particle: f64,
+    /// Shares of the time, %: pair forces, neighbour search, integration.
+    pub pair_forces_pct: f64,
+    /// Neighbour search, %.
+    pub neighbour_pct: f64,
+    /// Integration, %.
+    pub integrate_pct: f64,
+    /// Verlet list builds so far.
+    pub list_builds: u64,
+    /// Peak resident memory of the process per particle, bytes (0 where unknown).
+    pub peak_bytes_per_particle: f64,
+}
+
+impl CellSpeed {
+    /// Particle-steps per second.
+    pub fn particle_steps_per_s(&self) -> f64 {
+        self.particles as f64 * self.steps as f64 / self.seconds
+    }
+
+    /// The share of the time not in pair forces, neighbour search or integration, %.
+    pub fn other_pct(&self) -> f64 {
+        100.0 - self.pair_forces_pct - self.neighbour_pct - self.integrate_pct
+    }
+}
+
+/// Times `steps` steps of the reference case in `data` (after `warmup` untimed
+/// ones) on `threads` threads.
+pub fn cell_speed(
+    data: &LammpsData,
+    model: BenchModel,
+    threads: usize,
+    steps: u64,
+    warmup: u64,
+    spatial_sort: bool,
+) -> Result<CellSpeed, BenchError> {
+    let mut sim = reference_simulation(data, model, threads, spatial_sort)?;
+    sim.run(warmup)?;
+    let before = sim.timings();
+    let t0 = Instant::now();
+    sim.run(steps)?;
+    let secs = t0.elapsed().as_secs_f64();
+    let after = sim.timings();
+    let n = sim.particles().len();
+    let d = sim.diagnostics();
+    let share = |a: f64, b: f64| 100.0 * (a - b) / secs;
+    Ok(CellSpeed {
+        threads,
+        particles: n,
+        steps,
+        seconds: secs,
+        contacts_per_flow_particle: 2.0 * d.contacts as f64 / sim.particles().n_free() as f64,
+        pair_forces_pct: share(after.forces, before.forces),
+        neighbour_pct: share(after.neighbor, before.neighbor),
+        integrate_pct: share(after.integrate, before.integrate),
+        list_builds: sim.neighbor_builds(),
+        peak_bytes_per_particle: peak_rss_bytes() as f64 / n as f64,
+    })
+}
+
+/// Peak resident memory of this process (VmHWM), 0 where unknown.
+pub fn peak_rss_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse::<u64>().ok())
+        })
+        .map_or(0, |kb| kb * 1024)
+}
+
+/// A study point timed stage by stage.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointBench {
+    /// The study preset.
+    pub preset: Preset,
+    /// Its cell's scenario with the friction to time.
+    pub scenario: Scenario,
+    /// Steps timed per stage (each stage ends after them).
+    pub steps: u64,
+    /// Threads per point.
+    pub threads: usize,
+    /// Points run side by side.
+    pub jobs: usize,
+    /// Start from this stage file instead of from scratch.
+    pub from: Option<PathBuf>,
+    /// Verlet skin (None: the cell's).
+    pub skin: Option<f64>,
+}
+
+/// One copy's measurements.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointBenchJob {
+    /// Phase times per stage.
+    pub phases: PhaseTimes,
+    /// Wall seconds in all.
+    pub wall: f64,
+}
+
+/// One stage's measurement scaled to the stage of a full run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StageProjection {
+    /// Steps of the full stage.
+    pub full_steps: f64,
+    /// Checkpoints it writes.
+    pub checkpoints: f64,
+    /// Seconds per checkpoint.
+    pub per_checkpoint: f64,
+    /// CG samples it takes.
+    pub cg_samples: f64,
+    /// Seconds per CG sample.
+    pub per_cg_sample: f64,
+    /// Projected seconds of the full stage.
+    pub seconds: f64,
+}
+
+impl PointBench {
+    /// Runs `jobs` copies of the point side by side, each in its own scratch
+    /// directory, through the code path of a real run (CG, time series and
+    /// checkpoints at the preset's cadence).
+    pub fn run(&self) -> Result<Vec<PointBenchJob>, BenchError> {
+        if self.steps == 0 || self.jobs == 0 || self.threads == 0 {
+            return Err(BenchError::Option(
+                "steps, jobs and threads must be at least 1",
+            ));
+        }
+        let results: Vec<Result<PointBenchJob, BenchError>> = std::thread::scope(|s| {
+            let handles: Vec<_> = (0..self.jobs).map(|_| s.spawn(|| self.run_one())).collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or(Err(BenchError::Panicked)))
+                .collect()
+        });
+        results.into_iter().collect()
+    }
+
+    fn run_one(&self) -> Result<PointBenchJob, BenchError> {
+        let dir = tempfile::tempdir().map_err(BenchError::Scratch)?;
+        let mut sampler = CgSampler::new(CgSettings::from_scenario(&self.scenario), None)?;
+        let mut phases = PhaseTimes::default();
+        let t0 = Instant::now();
+        let opts = RunOptions {
+            threads: self.threads,
+            stage_steps: Some(self.steps),
+            phases: Some(&mut phases),
+            from: self.from.clone(),
+            skin: self.skin,
+            ..Default::default()
+        };
+        run_cell(dir.path(), &self.scenario, &mut sampler, opts)?;
+        Ok(PointBenchJob {
+            phases,
+            wall: t0.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Steps a full run spends in `stage`: the pour stages end at their first
+    /// settling check (the minimum settle time, which the paper cell meets), the
+    /// shear stage lasts the preset's shear time.
+    pub fn full_stage_steps(&self, stage: &str) -> f64 {
+        let dt = self.scenario.time_step();
+        match stage {
+            "shear" => self.scenario.stages.shear_time / dt,
+            _ => crate::cell::MIN_SETTLE_TIME / dt,
+        }
+    }
+
+    /// A timed stage scaled to the full stage: the periodic work (stepping, time
+    /// series, snapshots) by the steps, checkpoints and CG samples by how many a
+    /// full run takes.
+    pub fn project(&self, st: &StagePhases) -> StageProjection {
+        let scn = &self.scenario;
+        let full_steps = self.full_stage_steps(&st.stage);
+        let per_step = (st.engine + st.timeseries + st.snapshots) / st.steps.max(1) as f64;
+        let dt = scn.time_step();
+        let every = |t: f64| {
+            if t > 0.0 && t.is_finite() {
+                (full_steps * dt / t).floor()
+            } else {
+                0.0
+            }
+        };
+        let shear = st.stage == "shear";
+        let per_checkpoint = st.checkpoints / st.n_checkpoints.max(1) as f64;
+        let checkpoints = every(scn.output.checkpoint_every) + if shear { 1.0 } else { 2.0 };
+        let cg_samples = if shear {
+            every(scn.cg.sample_every)
+        } else {
+            0.0
+        };
+        let per_cg_sample = if st.n_samples > 0 {
+            st.cg / st.n_samples as f64
+        } else {
+            0.0
+        };
+        StageProjection {
+            full_steps,
+            checkpoints,
+            per_checkpoint,
+            cg_samples,
+            per_cg_sample,
+            seconds: per_step * full_steps
+                + per_checkpoint * checkpoints
+                + per_cg_sample * cg_samples,
+        }
+    }
+
+    /// Distinct points of the study of the preset.
+    pub fn study_points(&self) -> usize {
+        Plan::new(self.preset).distinct_count()
+    }
+}
+
+/// Particle-steps per second of the work done every step or every few steps
+/// (stepping, time series, CG samples), without the checkpoint writes.
+pub fn periodic_rate(st: &StagePhases) -> f64 {
+    st.particle_steps / (st.engine + st.timeseries + st.snapshots + st.cg).max(1e-12)
+}
