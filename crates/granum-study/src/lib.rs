@@ -14,6 +14,7 @@ pub mod convert;
 pub mod fields_out;
 pub mod findings;
 pub mod fit;
+pub mod foreign;
 pub mod layout;
 pub mod lock;
 pub mod point;

@@ -244,21 +244,44 @@ pub struct PresetArgs {
 /// `granum cg`.
 #[derive(Args)]
 pub struct CgArgs {
-    /// Run directory (with samples.bin).
-    pub dir: PathBuf,
-    /// Kernel width w (standard deviation); the cutoff stays the scenario's multiple of w.
+    /// Run directory (with samples.bin). Omit it to coarse-grain another
+    /// code's output (--lammps, --mercury or --plain).
+    #[arg(required_unless_present_any = ["lammps", "mercury", "plain"])]
+    pub dir: Option<PathBuf>,
+    /// LAMMPS/LIGGGHTS input: the custom atom dump and, optionally, the
+    /// local dump of the contacts (frames matched on the timestep).
+    #[arg(long, num_args = 1..=2, value_names = ["ATOMS", "CONTACTS"],
+          conflicts_with_all = ["dir", "mercury", "plain"])]
+    pub lammps: Option<Vec<PathBuf>>,
+    /// MercuryDPM input: the .data file and, optionally, the .fstat file.
+    #[arg(long, num_args = 1..=2, value_names = ["DATA", "FSTAT"],
+          conflicts_with_all = ["dir", "lammps", "plain"])]
+    pub mercury: Option<Vec<PathBuf>>,
+    /// Plain-format input: a directory of particles_N.csv / contacts_N.csv.
+    #[arg(long, conflicts_with_all = ["dir", "lammps", "mercury"])]
+    pub plain: Option<PathBuf>,
+    /// Mapping file (TOML) for another code's output: columns, fixed types,
+    /// density, time per timestep (see docs/formats.md).
+    #[arg(long)]
+    pub mapping: Option<PathBuf>,
+    /// Grid region for another code's output: x0 x1 z0 z1 (default: the box).
+    #[arg(long, num_args = 4, value_names = ["X0", "X1", "Z0", "Z1"], allow_negative_numbers = true)]
+    pub region: Option<Vec<f64>>,
+    /// Kernel width w (standard deviation); the cutoff stays the scenario's
+    /// multiple of w (3 w for another code's output).
     #[arg(long, value_parser = positive)]
     pub width: Option<f64>,
     /// Grid points in x and z.
     #[arg(long, num_args = 2, value_names = ["NX", "NZ"], value_parser = at_least_one)]
     pub grid: Option<Vec<usize>>,
-    /// Averaging window in shear time.
-    #[arg(long, num_args = 2, value_names = ["T0", "T1"])]
+    /// Averaging window in shear time (another code's output: in its time).
+    #[arg(long, num_args = 2, value_names = ["T0", "T1"], allow_negative_numbers = true)]
     pub window: Option<Vec<f64>>,
     /// Blocks for the error bars.
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one)]
     pub blocks: Option<usize>,
-    /// Output directory (default: a subdirectory of the run named by the settings).
+    /// Output directory (default: a subdirectory of the run named by the
+    /// settings; required for another code's output).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
