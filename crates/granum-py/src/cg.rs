@@ -329,9 +329,34 @@ fn norm(v: &[f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
-/// Coarse-grains one frame given as NumPy arrays; returns its fields.
+/// Coarse-grains one frame of N free particles and M contacts; returns its
+/// fields (their ``_se`` standard errors are NaN: one frame has no blocks).
 ///
-/// See the stub file or ``docs/python.md`` for the argument conventions.
+/// Particles (free ones only; fixed wall particles enter as contact
+/// partners): ``positions``, ``velocities`` (N, 3), ``masses`` (N,) > 0,
+/// optional ``torques`` (N, 3), the total contact torque on each particle
+/// (used only by the angular-momentum residual).
+///
+/// Contacts, each physical contact once, with P the free particle the force
+/// acts on: ``contact_p`` (M,) int, the index of P; ``contact_force`` (M, 3),
+/// the force on P; ``contact_branch`` (M, 3), ``x_P - x_I`` (minimum image)
+/// for ``I_TO_P`` or ``x_P - c`` for ``CONTACT_TO_P``; ``contact_point``
+/// (M, 3), the contact point c; ``contact_kind`` (M,) int, ``I_TO_P`` (0,
+/// two free particles) or ``CONTACT_TO_P`` (1, against a fixed particle or
+/// a wall); optional ``contact_normal`` (M, 3), the unit normal from I to P
+/// (default: the branch direction); optional ``contact_couple`` (M, 3), the
+/// rolling and torsion couple on P.
+///
+/// Grid: ``box = ((xlo, ylo, zlo), (xhi, yhi, zhi))``; ``coordinates`` is
+/// ``"XZ"`` (x and z resolved, averaged over y), ``"X"``, ``"Z"``,
+/// ``"XYZ"`` or ``"O"`` (the whole box); ``grid`` gives the point counts of
+/// the resolved directions (or all three). Fields are per unit volume.
+/// Kernel: ``"gaussian"`` of standard deviation ``width`` cut off at
+/// ``cutoff * width``, or ``"lucy"`` of radius ``width``. ``time`` is the
+/// frame's time (metadata only).
+///
+/// Raises ValueError, naming the argument, for wrong shapes, lengths,
+/// indices, kinds, non-unit normals and non-finite values.
 #[pyfunction]
 #[pyo3(signature = (
     positions, velocities, masses, *, r#box, grid=None, coordinates="XZ", kernel="gaussian",
@@ -415,7 +440,9 @@ pub struct TimeAverage {
 
 #[pymethods]
 impl TimeAverage {
-    /// A new, empty accumulator (arguments as for :func:`granum.coarse_grain`).
+    /// A new, empty accumulator over the window ``t0 <= t <= t1`` with
+    /// ``n_blocks`` blocks; ``box``, ``grid``, ``coordinates``, ``kernel``,
+    /// ``width`` and ``cutoff`` as for :func:`granum.coarse_grain`.
     #[new]
     #[pyo3(signature = (
         *, r#box, t0, t1, grid=None, n_blocks=8, coordinates="XZ", kernel="gaussian",
@@ -447,8 +474,9 @@ impl TimeAverage {
         Ok(Self { cg, avg })
     }
 
-    /// Adds one frame taken at ``time``; returns False (and adds nothing)
-    /// when ``time`` is outside the window.
+    /// Adds one frame taken at ``time`` (particle and contact arrays as for
+    /// :func:`granum.coarse_grain`); returns False, adding nothing, when
+    /// ``time`` is outside the window. The sums run without the GIL.
     #[pyo3(signature = (
         time, positions, velocities, masses, *, torques=None, contact_p=None,
         contact_force=None, contact_branch=None, contact_point=None, contact_kind=None,

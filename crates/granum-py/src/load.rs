@@ -54,7 +54,11 @@ pub fn load_dir(py: Python<'_>, dir: &Path) -> PyResult<Fields> {
     Fields::from_npz(py, npz, info)
 }
 
-/// Loads the coarse-grained fields, scenario and metrics of a finished run.
+/// Loads the coarse-grained fields of a finished run directory
+/// (``fields.npz``: every field with its ``_se`` companion and the grid
+/// axes) with its scenario (``scenario.toml``), metrics (``metrics.json``)
+/// and summary (``run.json``). Raises FileNotFoundError, saying why, when
+/// the directory holds no finished run.
 #[pyfunction]
 pub fn load(py: Python<'_>, run_dir: PathBuf) -> PyResult<Fields> {
     load_dir(py, &run_dir)

@@ -73,7 +73,24 @@ fn plan(
 }
 
 /// Runs (or continues) a split-bottom shear cell: walls, fill, shear, then
-/// the coarse-grained fields and metrics.
+/// the coarse-grained fields and metrics; returns ``load(out)``.
+///
+/// ``scenario``: a preset name (``"smoke"``, ``"quick"``, ``"paper"``), a
+/// path to a scenario TOML file, or a dict of the TOML's tables; a dict with
+/// the key ``"preset"`` starts from that preset and overrides the values it
+/// gives. ``out``: the run directory (default ``run-<name>``); an unfinished
+/// run there is continued with its own scenario (``scenario`` may then be
+/// left out). ``mu``: ``(mu_s, mu_r, mu_t)`` overriding the scenario's.
+/// ``until``: ``"walls"`` or ``"fill"``, stop after that stage (returns
+/// None). ``start_from``: another run's stage file to start from.
+///
+/// The run goes on in a worker thread without the GIL. ``progress(dict)`` is
+/// called about twice a second (keys ``label``, ``stage``, ``time``,
+/// ``target``, ``particles``, ``particle_steps_per_s``, ``eta_s``); without
+/// it a line goes to ``sys.stderr`` every few seconds unless ``quiet``.
+/// Ctrl-C, or an exception raised by ``progress``, stops the run between two
+/// chunks of steps and is raised here; the directory then continues from its
+/// last checkpoint when run again.
 #[pyfunction]
 #[pyo3(signature = (
     scenario=None, *, out=None, threads=1, mu=None, until=None, start_from=None,

@@ -225,8 +225,22 @@ fn parse_campaigns(list: &[String]) -> PyResult<Vec<Campaign>> {
         .collect()
 }
 
-/// Runs the parameter study of a preset in `out`, point by point; returns
-/// the table and what ran.
+/// Runs the parameter study (campaigns A-F) of a preset in ``out`` (default
+/// ``study-<preset>``) in this process and writes ``study.csv``.
+///
+/// ``points`` (``"A_0"``, ``"B_1"``, ...) or ``campaigns`` (``"B"``, ...)
+/// select what to run (neither: everything); ``replicas`` runs every point
+/// with independent seeds; ``shared_bed`` starts every point's shear from one
+/// bed per replica; ``jobs`` points run side by side on ``threads`` threads
+/// each (default: chosen from the cell size and the cores). ``dry_run``
+/// returns the plan only; ``collect`` only builds the table.
+///
+/// Returns a dict: ``selected``, ``out``, ``csv``, ``rows`` (the table, one
+/// dict per named point), ``ran``, ``failed`` (point directory: error; a
+/// failed point does not stop the others). Progress, Ctrl-C and a raising
+/// ``progress`` behave as in :func:`granum.run`; finished points are kept
+/// and unfinished ones continue from their checkpoints when run again. The
+/// directory is the command line's (``granum study --status``/``--collect``).
 #[pyfunction]
 #[pyo3(signature = (
     preset="smoke", *, out=None, points=None, campaigns=None, replicas=1, shared_bed=false,

@@ -83,3 +83,30 @@ def test_example_script_runs(tmp_path, capsys):
     assert "frames in 5 blocks" in out
     data = np.load(tmp_path / "f.npz")
     assert data["pressure"].shape == (20, 16)
+
+
+def test_study_runs_a_point_in_process_and_resumes_it(tmp_path):
+    """One smoke point (about a minute): stopped from the callback in its
+    shear stage, then the study run again finishes it and fills its row."""
+    out = tmp_path / "study"
+
+    def stop_in_shear(p):
+        assert p["label"] == "ms0_mr0_mt0"
+        if p["stage"] == "shear" and p["time"] > 20.0:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        granum.study("smoke", out=out, points=["A_0"], jobs=1, threads=1, progress=stop_in_shear)
+    point = out / "ms0_mr0_mt0"
+    assert (point / "params.json").is_file() and (point / "checkpoint.bin").is_file()
+    assert not (point / "done").exists() and not (out / ".granum-study.lock").exists()
+
+    r = granum.study("smoke", out=out, points=["A_0"], jobs=1, threads=1, quiet=True)
+    assert r["ran"] == [str(point)] and r["failed"] == {}
+    rows = {row["name"]: row for row in r["rows"]}
+    assert rows["A_0"]["s_over_d"] > 0.0 and rows["B_1"]["s_over_d"] is None
+    assert (point / "done").is_file() and Path(r["csv"]).is_file()
+    assert granum.load(point).summary["resumed"] >= 1
+    # nothing left to run
+    again = granum.study("smoke", out=out, points=["A_0"], quiet=True)
+    assert again["ran"] == []

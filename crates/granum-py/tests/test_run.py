@@ -63,6 +63,15 @@ def test_interrupted_run_resumes_to_completion(short_run):
     assert fields.metrics is not None and "s_over_d" in fields.metrics
 
 
+def test_the_resumed_run_is_bit_identical_to_one_never_stopped(short_run, tmp_path):
+    _, resumed = short_run
+    straight = granum.run(SHORT, out=tmp_path / "straight", quiet=True)
+    assert straight.summary["resumed"] == 0
+    assert straight.summary["state_digest"] == resumed.summary["state_digest"]
+    for name in ["density", "stress", "velocity_gradient", "skew_stress"]:
+        np.testing.assert_array_equal(straight[name], resumed[name], err_msg=name)
+
+
 def test_load_shapes_errors_and_metadata(short_run):
     out, _ = short_run
     f = granum.load(out)
