@@ -454,7 +454,9 @@ fn band_section(rows: &[StudyRow]) -> ReportSection {
              Wander: standard deviation of the block band centres. Pairs reading: the peak under the \
              ordered-pair reading of eq. (3) (twice the antisymmetric part). Outside: mean √K2/p at \
              interior points at least one band width from the centre. Wall: the largest value next \
-             to the side walls, reported apart. Removed: flow particles taken out of the rough \
+             to the side walls, reported apart; it depends on the time step (B_1 at the quick \
+             scale: 37 % higher at dt = t_c/10 than at t_c/50, where S/d and the interior peak \
+             agree within errors), so it is no physical number at the default dt. Removed: flow particles taken out of the rough \
              walls. Steady by: the block series whose steady start set the averaging window. \
              A block's √K2 is biased upwards by its own noise (a root of summed squares), so \
              the block-mean peak is an upper estimate when blocks are short."
