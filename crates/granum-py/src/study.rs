@@ -22,7 +22,6 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -44,66 +43,18 @@ pub fn point_scenario(cell: CellPreset, params: &PointParams) -> Scenario {
     s
 }
 
-/// A lock file with the owner's pid and host, as the command line writes
-/// them: a second owner is refused while the first is alive; the lock of a
-/// dead process on this host is taken over. Removed when dropped.
-pub struct DirLock {
-    path: PathBuf,
-}
+/// The directory locks of the command line (OS file locks, released when
+/// the holder ends), with the error as a message.
+pub struct DirLock;
 
 impl DirLock {
-    /// Takes `dir/name`.
-    pub fn take(dir: &Path, name: &str, what: &str) -> Result<DirLock, String> {
-        let path = dir.join(name);
-        for _ in 0..2 {
-            match fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&path)
-            {
-                Ok(mut f) => {
-                    let _ = write!(
-                        f,
-                        "{}\n{}\n",
-                        std::process::id(),
-                        granum_study::status::host_name()
-                    );
-                    return Ok(DirLock { path });
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let text = fs::read_to_string(&path).unwrap_or_default();
-                    let mut lines = text.lines();
-                    let pid = lines.next().unwrap_or("").trim().to_string();
-                    let host = lines.next().unwrap_or("").trim().to_string();
-                    let here = granum_study::status::host_name();
-                    if !host.is_empty() && host != here {
-                        return Err(format!(
-                            "{} is in use by {what} process {pid} on host {host} (lock file {}); \
-                             remove the lock file if that process is gone",
-                            dir.display(),
-                            path.display()
-                        ));
-                    }
-                    if granum_study::status::process_alive(&pid) {
-                        return Err(format!(
-                            "{} is in use by {what} process {pid} (lock file {}); wait for it \
-                             to finish",
-                            dir.display(),
-                            path.display()
-                        ));
-                    }
-                    let _ = fs::remove_file(&path);
-                }
-                Err(e) => return Err(format!("creating {}: {e}", path.display())),
-            }
-        }
-        Err(format!("could not take the lock {}", path.display()))
-    }
-}
-
-impl Drop for DirLock {
-    fn drop(&mut self) {
-        let _ = fs::remove_file(&self.path);
+    /// Takes `dir/name` for `what`.
+    pub fn take(
+        dir: &Path,
+        name: &str,
+        what: &'static str,
+    ) -> Result<granum_study::lock::DirLock, String> {
+        granum_study::lock::DirLock::take(dir, name, what).map_err(|e| e.to_string())
     }
 }
 
