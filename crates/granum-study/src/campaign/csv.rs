@@ -1,0 +1,143 @@
+//! The results table `study.csv` as text: writing rows to CSV and reading
+//! them back.
+
+use std::fs;
+use std::path::Path;
+
+use super::campaigns::Campaign;
+use super::coef::Coef;
+use super::error::{io_err, CampaignError};
+use super::rows::{study_csv_header, StudyRow, NUM_COLUMNS};
+
+/// The results table.
+pub const STUDY_CSV: &str = "study.csv";
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.filter(|x| x.is_finite())
+        .map(|x| format!("{x}"))
+        .unwrap_or_default()
+}
+
+/// The table as CSV text (header plus one line per row; empty cells for missing
+/// values; floats in shortest round-trip form).
+pub fn rows_to_csv(rows: &[StudyRow]) -> String {
+    let mut s = study_csv_header().join(",");
+    s.push('\n');
+    for r in rows {
+        let mut cells = vec![
+            r.name.clone(),
+            r.campaign.to_string(),
+            r.value.to_string(),
+            r.mu_s.to_string(),
+            r.mu_r.to_string(),
+            r.mu_t.to_string(),
+        ];
+        cells.extend(NUM_COLUMNS.iter().map(|c| fmt_opt(c.1(r))));
+        cells.push(r.steady_by.clone());
+        s.push_str(&cells.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Parses CSV text made by [`rows_to_csv`]; `origin` names the source in errors.
+pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, CampaignError> {
+    let err = |line: usize, msg: String| CampaignError::Csv {
+        path: origin.to_string(),
+        line,
+        msg,
+    };
+    let header_want = study_csv_header();
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let (_, header) = lines.next().ok_or_else(|| err(1, "empty file".into()))?;
+    let cols: Vec<&str> = header.trim().split(',').collect();
+    if cols != header_want {
+        return Err(err(
+            1,
+            format!("header must be `{}`", header_want.join(",")),
+        ));
+    }
+    let mut rows = Vec::new();
+    for (i, line) in lines {
+        let ln = i + 1;
+        let c: Vec<&str> = line.trim_end_matches('\r').split(',').collect();
+        if c.len() != header_want.len() {
+            return Err(err(
+                ln,
+                format!("{} cells, expected {}", c.len(), header_want.len()),
+            ));
+        }
+        let coef = |k: usize| -> Result<Coef, CampaignError> {
+            c[k].parse()
+                .map_err(|e: CampaignError| err(ln, format!("{}: {e}", header_want[k])))
+        };
+        let num = |k: usize| -> Result<Option<f64>, CampaignError> {
+            if c[k].is_empty() {
+                return Ok(None);
+            }
+            c[k].parse::<f64>()
+                .map(Some)
+                .map_err(|e| err(ln, format!("{}: `{}`: {e}", header_want[k], c[k])))
+        };
+        let mut letters = c[1].chars();
+        let campaign = match (letters.next(), letters.next()) {
+            (Some(l), None) => Campaign::from_letter(l),
+            _ => None,
+        }
+        .ok_or_else(|| err(ln, format!("campaign `{}` is not A-F", c[1])))?;
+        let mut row = StudyRow {
+            name: c[0].to_string(),
+            campaign,
+            value: coef(2)?,
+            mu_s: coef(3)?,
+            mu_r: coef(4)?,
+            mu_t: coef(5)?,
+            s_over_d: None,
+            s_over_d_err: None,
+            skew_max: None,
+            skew_max_err: None,
+            x_skew_peak: None,
+            skew_peak_in_band: None,
+            skew_wall: None,
+            skew_wall_err: None,
+            skew_outside: None,
+            skew_outside_err: None,
+            s_blocks_mean: None,
+            s_blocks_std: None,
+            skew_blocks_mean: None,
+            skew_blocks_std: None,
+            centre_wander: None,
+            s_aligned: None,
+            s_aligned_err: None,
+            skew_aligned: None,
+            skew_aligned_err: None,
+            p: None,
+            t_steady: None,
+            steady_by: c[6 + NUM_COLUMNS.len()].to_string(),
+            removed_from_walls: None,
+            replicas: None,
+            s_replica_sd: None,
+            peak_replica_sd: None,
+            wall_time_s: None,
+        };
+        for (k, col) in NUM_COLUMNS.iter().enumerate() {
+            *col.2(&mut row) = num(6 + k)?;
+        }
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// Writes `study.csv` (or any path).
+pub fn write_csv(path: &Path, rows: &[StudyRow]) -> Result<(), CampaignError> {
+    fs::write(path, rows_to_csv(rows)).map_err(io_err(path))
+}
+
+/// Reads a table written by [`write_csv`].
+pub fn read_csv(path: &Path) -> Result<Vec<StudyRow>, CampaignError> {
+    let s = fs::read_to_string(path).map_err(io_err(path))?;
+    rows_from_csv(&s, &path.display().to_string())
+}
