@@ -17,9 +17,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{
-    analyse_fields, mean_std_err, AnalysisError, AnalysisOptions, Estimate, FieldAnalysis, XzFields,
-};
+use super::fields::XzFields;
+use super::measure::{analyse_fields, FieldAnalysis};
+use super::options::{AnalysisError, AnalysisOptions};
+use super::stats::{mean_std_err, Estimate};
 
 /// Mean and sample standard deviation of the finite block values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
