@@ -6,6 +6,7 @@ use crate::runner::{eprint_py, run_workers, Ended, Reporter};
 use granum_io::scenario::Scenario;
 use granum_study::cell::Stage;
 use granum_study::run::{has_checkpoint, RunOptions};
+use granum_study::rundir::RunDir;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
@@ -19,7 +20,7 @@ fn plan(
     quiet: bool,
 ) -> PyResult<(PathBuf, Scenario)> {
     let own = |dir: &Path| -> PyResult<Option<Scenario>> {
-        let f = dir.join("scenario.toml");
+        let f = RunDir::new(&dir).scenario();
         if f.is_file() && has_checkpoint(dir) {
             Ok(Some(
                 Scenario::from_file(&f).map_err(|e| PyValueError::new_err(e.to_string()))?,
@@ -35,8 +36,8 @@ fn plan(
         )),
         (None, Some(dir)) => match own(&dir)? {
             Some(s) => Ok((dir, s)),
-            None if dir.join("run.json").is_file() => {
-                let s = Scenario::from_file(&dir.join("scenario.toml"))
+            None if RunDir::new(&dir).run_json().is_file() => {
+                let s = Scenario::from_file(&RunDir::new(&dir).scenario())
                     .map_err(|e| PyValueError::new_err(e.to_string()))?;
                 Ok((dir, s))
             }
@@ -171,15 +172,19 @@ pub fn run(
             let result = r.pop().expect("one worker");
             let metrics = result
                 .map_err(|e| PyRuntimeError::new_err(format!("run in {}: {e}", dir.display())))?;
-            if metrics.is_none() || !dir.join("run.json").is_file() {
+            if metrics.is_none() || !RunDir::new(&dir).run_json().is_file() {
                 if !quiet {
-                    let st = until.map(|s| s.name()).unwrap_or("current");
+                    let rd = RunDir::new(&dir);
+                    let (st, state) = match until {
+                        Some(s) => (s.name(), rd.stage_file(s)),
+                        None => ("current", rd.checkpoint()),
+                    };
                     eprint_py(
                         py,
                         &format!(
                             "stopped after the {st} stage; its state is {} (continue with \
                              granum.run(out=...), or start other runs from it with start_from=)",
-                            dir.join(format!("stage_{st}.bin")).display()
+                            state.display()
                         ),
                     )?;
                 }

@@ -17,6 +17,7 @@ use granum_study::campaign::{
 };
 use granum_study::cgrun::{CgSampler, CgSettings};
 use granum_study::run::{run_cell, RunOptions};
+use granum_study::rundir::RunDir;
 use granum_study::study_record::StudyRecord;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -70,7 +71,10 @@ fn make_shared_bed(
 ) -> Result<(), String> {
     let cell = CellPreset::from_name(preset).map_err(|e| e.to_string())?;
     let bed = dir.join(BED_DIR);
-    if bed.join("stage_fill.bin").is_file() {
+    if RunDir::new(&bed)
+        .stage_file(granum_study::cell::Stage::Fill)
+        .is_file()
+    {
         return Ok(());
     }
     let mut scn = cell.scenario();
@@ -95,7 +99,10 @@ fn make_shared_bed(
     };
     run_cell(&bed, &scn, &mut sampler, opts)
         .map_err(|e| format!("shared bed {}: {e}", bed.display()))?;
-    if !bed.join("stage_fill.bin").is_file() {
+    if !RunDir::new(&bed)
+        .stage_file(granum_study::cell::Stage::Fill)
+        .is_file()
+    {
         return Err(format!(
             "{}: the bed was not made (no stage file after the fill)",
             bed.display()

@@ -9,6 +9,7 @@
 
 use crate::cell::CellRun;
 use crate::run::{RunError, ShearSampler};
+use crate::rundir::RunDir;
 use crate::samples::SampleBuffers;
 use granum_cg::{
     AveragerState, CgContact, CgParticle, CoarseGrainer, ContactKind, Domain, Fields, Gaussian,
@@ -474,8 +475,8 @@ pub struct Recoarsened {
 /// Coarse-grains the stored samples of the run in `dir` again with `changes`
 /// and writes the fields (`fields.npz`, `fields.vti`, `profiles.csv`).
 pub fn coarse_grain_again(dir: &Path, changes: &CgOverrides) -> Result<Recoarsened, RunError> {
-    let scn = Scenario::from_file(&dir.join("scenario.toml"))?;
-    let samples = dir.join("samples.bin");
+    let scn = Scenario::from_file(&RunDir::new(dir).scenario())?;
+    let samples = RunDir::new(dir).samples();
     if !samples.exists() {
         return Err(RunError::NoStoredSamples {
             dir: dir.to_path_buf(),

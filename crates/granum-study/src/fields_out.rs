@@ -2,8 +2,8 @@
 //! standard error with the grid coordinates and metadata), `fields.vti`
 //! (ParaView image data) and `profiles.csv` (z-averaged profiles across x).
 
+use crate::rundir::RunDir;
 use granum_cg::Fields;
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// Why the fields could not be written.
@@ -35,7 +35,7 @@ pub fn write_all(dir: &Path, fields: &Fields, meta_json: &str) -> Result<(), Fie
         })
         .collect();
     let bytes = npz_bytes(&npy, Some(meta_json))?;
-    write_file_atomic(&dir.join("fields.npz"), |w| w.write_all(&bytes))?;
+    write_file_atomic(&RunDir::new(dir).fields_npz(), |w| w.write_all(&bytes))?;
 
     // ParaView image data: the grid's points in 3-D (y collapsed to one layer)
     let g = &fields.grid;
@@ -75,9 +75,9 @@ pub fn write_all(dir: &Path, fields: &Fields, meta_json: &str) -> Result<(), Fie
         });
     }
     let bytes = vti_bytes(&grid, &vti, VtiFormat::RawAppended)?;
-    write_file_atomic(&dir.join("fields.vti"), |w| w.write_all(&bytes))?;
+    write_file_atomic(&RunDir::new(dir).fields_vti(), |w| w.write_all(&bytes))?;
 
-    write_profiles_csv(&dir.join("profiles.csv"), fields)?;
+    write_profiles_csv(&RunDir::new(dir).profiles(), fields)?;
     Ok(())
 }
 
@@ -94,7 +94,7 @@ pub fn write_profiles_csv(
         .unwrap_or_default();
     let nz = fields.axes.get(1).map_or(1, |a| a.values.len());
     let nx = x.len();
-    let mut header = String::from("x");
+    let mut header = vec!["x".to_string()];
     let mut cols: Vec<Vec<f64>> = Vec::new();
     for f in &fields.fields {
         let nc = f.n_components();
@@ -104,7 +104,8 @@ pub fn write_profiles_csv(
             } else {
                 String::new()
             };
-            let _ = write!(header, ",{}{suffix},{}{suffix}_se", f.name, f.name);
+            header.push(format!("{}{suffix}", f.name));
+            header.push(format!("{}{suffix}_se", f.name));
             let (v, se) = (f.component(k), f.component_se(k));
             let mut mean = vec![0.0; nx];
             let mut mse = vec![0.0; nx];
@@ -118,14 +119,14 @@ pub fn write_profiles_csv(
             cols.push(mse);
         }
     }
-    let mut text = header;
-    text.push('\n');
+    let to_mem = "writing CSV to memory";
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&header).expect(to_mem);
     for ix in 0..nx {
-        let _ = write!(text, "{}", x[ix]);
-        for c in &cols {
-            let _ = write!(text, ",{}", c[ix]);
-        }
-        text.push('\n');
+        let mut cells = vec![x[ix].to_string()];
+        cells.extend(cols.iter().map(|c| c[ix].to_string()));
+        w.write_record(&cells).expect(to_mem);
     }
-    granum_io::container::write_file_atomic(path, |w| w.write_all(text.as_bytes()))
+    let text = w.into_inner().expect(to_mem);
+    granum_io::container::write_file_atomic(path, |w| w.write_all(&text))
 }

@@ -15,6 +15,7 @@ use crate::cgrun::{
     averager_from_block, block_fields, decode_averager_into, encode_averager, CgSampler, CgSettings,
 };
 use crate::run::{run_cell, RunError, RunOptions, RunOutcome, RunSummary};
+use crate::rundir::RunDir;
 use granum_cg::{Fields, TimeAverager};
 use granum_io::container::{self, Decoder, Encoder};
 use granum_io::scenario::{Preset, Scenario, ScenarioError, WindowStart};
@@ -62,7 +63,7 @@ impl RunTarget {
     pub fn resume(dir: &Path) -> Result<Self, RunError> {
         Ok(Self {
             dir: dir.to_path_buf(),
-            scenario: Scenario::from_file(&dir.join("scenario.toml"))?,
+            scenario: Scenario::from_file(&RunDir::new(dir).scenario())?,
             continued: true,
         })
     }
@@ -72,7 +73,7 @@ impl RunTarget {
     pub fn new(source: &ScenarioSource, out: Option<PathBuf>) -> Result<Self, RunError> {
         let scenario = source.scenario()?;
         let dir = out.unwrap_or_else(|| PathBuf::from(format!("run-{}", scenario.name)));
-        if dir.join("scenario.toml").exists() && crate::run::has_checkpoint(&dir) {
+        if RunDir::new(&dir).scenario().exists() && crate::run::has_checkpoint(&dir) {
             return Self::resume(&dir);
         }
         Ok(Self {
@@ -99,7 +100,7 @@ pub fn set_friction(s: &mut Scenario, [mu_s, mu_r, mu_t]: [f64; 3]) -> Result<()
 /// Analyses the finished run in `dir` again from its block accumulator (steady
 /// state, shear band, skew stress): rewrites its products, returns its metrics.
 pub fn reanalyse(dir: &Path) -> Result<Metrics, RunError> {
-    let scn = Scenario::from_file(&dir.join("scenario.toml"))?;
+    let scn = Scenario::from_file(&RunDir::new(dir).scenario())?;
     let summary = crate::run::read_summary(dir).map_err(|e| RunError::NotFinished {
         dir: dir.to_path_buf(),
         source: Box::new(e),
@@ -147,7 +148,7 @@ pub fn run_point(
     let store = scenario
         .output
         .store_samples
-        .then(|| dir.join("samples.bin"));
+        .then(|| RunDir::new(dir).samples());
     fs::create_dir_all(dir).map_err(|source| RunError::Io {
         path: dir.to_path_buf(),
         source,
@@ -160,7 +161,7 @@ pub fn run_point(
     let mut e = Encoder::new();
     encode_averager(&mut e, sampler.avg.state());
     container::write_atomic(
-        &dir.join("cg_blocks.bin"),
+        &RunDir::new(dir).cg_blocks(),
         CG_KIND,
         CG_VERSION,
         e.as_bytes(),
@@ -176,7 +177,7 @@ pub fn prepare_bed(
     scenario: &Scenario,
     threads: usize,
 ) -> Result<std::path::PathBuf, RunError> {
-    let file = dir.join("stage_fill.bin");
+    let file = RunDir::new(dir).stage_file(crate::cell::Stage::Fill);
     if file.is_file() {
         return Ok(file);
     }
@@ -202,7 +203,7 @@ pub fn load_blocks(dir: &Path, scenario: &Scenario) -> Result<TimeAverager, RunE
     let settings = CgSettings::from_scenario(scenario);
     let cg = settings.coarse_grainer()?;
     let avg = TimeAverager::new(&cg, settings.window.0, settings.window.1, settings.n_blocks)?;
-    let path = dir.join("cg_blocks.bin");
+    let path = RunDir::new(dir).cg_blocks();
     let bytes = container::read(&path, CG_KIND, &[CG_VERSION])?;
     let mut st = avg.state().clone();
     decode_averager_into(&mut Decoder::new(&bytes), &mut st)
@@ -211,36 +212,29 @@ pub fn load_blocks(dir: &Path, scenario: &Scenario) -> Result<TimeAverager, RunE
 }
 
 /// Mean (F_right − F_left)/2 of the shear rows of timeseries.csv per block.
-fn wall_force_blocks(dir: &Path, t0: f64, t1: f64, nb: usize) -> Vec<f64> {
+fn wall_force_blocks(
+    dir: &Path,
+    t0: f64,
+    t1: f64,
+    nb: usize,
+) -> Result<Vec<f64>, crate::timeseries::TimeseriesError> {
     let mut sum = vec![0.0; nb];
     let mut cnt = vec![0usize; nb];
-    if let Ok(text) = fs::read_to_string(dir.join("timeseries.csv")) {
-        for line in text.lines().skip(1) {
-            let c: Vec<&str> = line.split(',').collect();
-            if c.len() < 12 || c[0] != "shear" {
-                continue;
-            }
-            let (Ok(t), Ok(fr), Ok(fl)) = (
-                c[1].parse::<f64>(),
-                c[10].parse::<f64>(),
-                c[11].parse::<f64>(),
-            ) else {
-                continue;
-            };
-            if t < t0 || t >= t1 {
-                continue;
-            }
-            let b = (((t - t0) / (t1 - t0)) * nb as f64) as usize;
-            if b < nb {
-                sum[b] += 0.5 * (fr - fl);
-                cnt[b] += 1;
-            }
+    for r in crate::timeseries::read(&RunDir::new(dir).timeseries())? {
+        if r.stage != "shear" || r.time < t0 || r.time >= t1 {
+            continue;
+        }
+        let b = (((r.time - t0) / (t1 - t0)) * nb as f64) as usize;
+        if b < nb {
+            sum[b] += 0.5 * (r.wall_force_y_right - r.wall_force_y_left);
+            cnt[b] += 1;
         }
     }
-    sum.iter()
+    Ok(sum
+        .iter()
         .zip(&cnt)
         .map(|(s, &n)| if n > 0 { s / n as f64 } else { f64::NAN })
-        .collect()
+        .collect())
 }
 
 /// Below this interior skew peak a run has no skew stress to speak of (a
@@ -281,7 +275,7 @@ pub fn analyse_point(
     };
     let s_blocks = block_value(|a| a.s_over_d);
     let skew_blocks = block_value(|a| a.skew_max_inner);
-    let force = wall_force_blocks(dir, st.t0, st.t1, nb);
+    let force = wall_force_blocks(dir, st.t0, st.t1, nb)?;
     let mut series = vec![
         BlockSeries::new("wall_shear_force", t_blocks.clone(), force.clone()),
         BlockSeries::new("s_over_d", t_blocks.clone(), s_blocks),
@@ -353,7 +347,7 @@ pub fn start_block(scenario: &Scenario, steady_start: Option<f64>, t_blocks: &[f
 /// The time-averaged fields of a finished point's averaging window, rebuilt
 /// from its block accumulator and metrics.
 pub fn window_fields(dir: &Path, metrics: &Metrics) -> Result<(Scenario, Fields), RunError> {
-    let scenario = Scenario::from_file(&dir.join("scenario.toml"))?;
+    let scenario = Scenario::from_file(&RunDir::new(dir).scenario())?;
     let avg = load_blocks(dir, &scenario)?;
     let st = avg.state();
     let bl = (st.t1 - st.t0) / st.n_blocks as f64;

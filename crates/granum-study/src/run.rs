@@ -16,12 +16,13 @@
 
 use crate::cell::{CellRun, CellSpec, Progress, Stage};
 use crate::checkpoint::{decode_cell_state, encode_cell_state, state_digest, StateError};
+use crate::rundir::RunDir;
+use crate::timeseries::{self, TimeseriesRow};
 use granum_io::container::{self, ContainerError, DecodeError, Decoder, Encoder};
 use granum_io::scenario::Scenario;
 use granum_io::vtu::{ParticleFrame, SnapshotSeries};
 use serde::{Deserialize, Serialize};
 use std::fs::{self, OpenOptions};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -70,6 +71,9 @@ pub enum RunError {
         /// Cause.
         source: serde_json::Error,
     },
+    /// The time series could not be written or read.
+    #[error(transparent)]
+    Timeseries(#[from] crate::timeseries::TimeseriesError),
     /// A scenario could not be read.
     #[error(transparent)]
     Scenario(#[from] granum_io::scenario::ScenarioError),
@@ -392,8 +396,6 @@ fn steps_for(every: f64, dt: f64) -> u64 {
     }
 }
 
-const TIMESERIES_HEADER: &str = "stage,time,e_kin_trans,e_kin_rot,e_el_normal,e_el_sliding,e_el_rolling,e_el_torsion,contacts,max_overlap,wall_force_y_right,wall_force_y_left,bed_height\n";
-
 struct Bookkeeping {
     timeseries_len: u64,
     wall_seconds: f64,
@@ -411,8 +413,9 @@ pub fn run_cell(
 ) -> Result<RunOutcome, RunError> {
     fs::create_dir_all(dir).map_err(io_err(dir))?;
     let resolved = scenario.resolved_toml();
-    let scn_path = dir.join("scenario.toml");
-    let ts_path = dir.join("timeseries.csv");
+    let rd = RunDir::new(dir);
+    let scn_path = rd.scenario();
+    let ts_path = rd.timeseries();
     let mut spec = cell_spec(scenario, opts.threads);
     if let Some(skin) = opts.skin {
         spec.skin = skin;
@@ -425,7 +428,8 @@ pub fn run_cell(
         (run, book)
     } else {
         container::write_file_atomic(&scn_path, |w| w.write_all(resolved.as_bytes()))?;
-        container::write_file_atomic(&ts_path, |w| w.write_all(TIMESERIES_HEADER.as_bytes()))?;
+        let header = timeseries::header();
+        container::write_file_atomic(&ts_path, |w| w.write_all(header.as_bytes()))?;
         let run = match &opts.from {
             None => CellRun::start(spec.clone())?,
             Some(f) => {
@@ -440,7 +444,7 @@ pub fn run_cell(
             }
         };
         let book = Bookkeeping {
-            timeseries_len: TIMESERIES_HEADER.len() as u64,
+            timeseries_len: header.len() as u64,
             wall_seconds: 0.0,
             particle_steps: 0.0,
             stages: Vec::new(),
@@ -460,7 +464,7 @@ pub fn run_cell(
     let ck_every = steps_for(scenario.output.checkpoint_every, dt);
     let sample_every = sampler.every_steps();
     let snap_every = steps_for(scenario.output.snapshot_every, dt);
-    let snap_dir = dir.join("snapshots");
+    let snap_dir = rd.snapshots();
     if snap_every != u64::MAX {
         fs::create_dir_all(&snap_dir).map_err(io_err(&snap_dir))?;
         // frames written after the checkpoint are dropped from the index
@@ -470,7 +474,9 @@ pub fn run_cell(
     let mut checkpoints = 0u64;
     let t_start = Instant::now();
     let wall_before = book.wall_seconds;
-    let mut last_report = Instant::now();
+    // The first chunk, every stage change and the end are always reported;
+    // otherwise at most every half second.
+    let mut last_report: Option<(Instant, Stage)> = None;
     let mut chunk_t0 = Instant::now();
     let mut chunk_steps = 0u64;
     let mut stage_steps_taken = 0u64;
@@ -613,7 +619,11 @@ pub fn run_cell(
             return Ok(RunOutcome::Interrupted);
         }
         if let Some(cb) = opts.progress.as_mut() {
-            if last_report.elapsed().as_secs_f64() > 0.5 || run.stage == Stage::Done {
+            let due = match last_report {
+                None => true,
+                Some((at, stage)) => stage != run.stage || at.elapsed().as_secs_f64() > 0.5,
+            };
+            if due || run.stage == Stage::Done {
                 let secs = chunk_t0.elapsed().as_secs_f64().max(1e-9);
                 let rate = chunk_steps as f64 * np / secs;
                 let (target, eta) = match run.stage {
@@ -631,7 +641,7 @@ pub fn run_cell(
                     eta_s: eta,
                     particles: run.sim.particles().len(),
                 });
-                last_report = Instant::now();
+                last_report = Some((Instant::now(), run.stage));
                 chunk_t0 = Instant::now();
                 chunk_steps = 0;
             }
@@ -658,7 +668,7 @@ pub fn run_cell(
         resumed: book.resumed,
         state_digest: format!("{:016x}", state_digest(&state)),
     };
-    let run_json = dir.join("run.json");
+    let run_json = RunDir::new(dir).run_json();
     let json = serde_json::to_string_pretty(&summary).map_err(|source| RunError::Json {
         path: run_json.clone(),
         source,
@@ -669,17 +679,17 @@ pub fn run_cell(
 
 /// The state file `dir/stage_<stage>.bin` written at the end of `stage`.
 pub fn stage_file(dir: &Path, stage: Stage) -> PathBuf {
-    dir.join(format!("stage_{}.bin", stage.name()))
+    RunDir::new(dir).stage_file(stage)
 }
 
 /// Whether the run in `dir` has finished (its run.json is written).
 pub fn is_finished(dir: &Path) -> bool {
-    dir.join("run.json").is_file()
+    RunDir::new(dir).run_json().is_file()
 }
 
 /// Reads run.json of a finished run.
 pub fn read_summary(dir: &Path) -> Result<RunSummary, RunError> {
-    let p = dir.join("run.json");
+    let p = RunDir::new(dir).run_json();
     let text = fs::read_to_string(&p).map_err(io_err(&p))?;
     serde_json::from_str(&text).map_err(|source| RunError::Json { path: p, source })
 }
@@ -708,28 +718,22 @@ fn write_snapshot(dir: &Path, run: &CellRun, index: u64) -> Result<(), RunError>
 fn append_row(path: &Path, run: &CellRun, book: &mut Bookkeeping) -> Result<(), RunError> {
     let o = run.observables();
     let d = o.diagnostics;
-    let row = format!(
-        "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{}\n",
-        o.stage.name(),
-        o.time,
-        d.e_kin_trans,
-        d.e_kin_rot,
-        d.e_el_normal,
-        d.e_el_sliding,
-        d.e_el_rolling,
-        d.e_el_torsion,
-        d.contacts,
-        d.max_overlap,
-        o.wall_force_y_right,
-        o.wall_force_y_left,
-        o.bed_height
-    );
-    let mut f = OpenOptions::new()
-        .append(true)
-        .open(path)
-        .map_err(io_err(path))?;
-    f.write_all(row.as_bytes()).map_err(io_err(path))?;
-    book.timeseries_len += row.len() as u64;
+    let row = TimeseriesRow {
+        stage: o.stage.name().to_string(),
+        time: o.time,
+        e_kin_trans: d.e_kin_trans,
+        e_kin_rot: d.e_kin_rot,
+        e_el_normal: d.e_el_normal,
+        e_el_sliding: d.e_el_sliding,
+        e_el_rolling: d.e_el_rolling,
+        e_el_torsion: d.e_el_torsion,
+        contacts: d.contacts as u64,
+        max_overlap: d.max_overlap,
+        wall_force_y_right: o.wall_force_y_right,
+        wall_force_y_left: o.wall_force_y_left,
+        bed_height: o.bed_height,
+    };
+    book.timeseries_len += timeseries::append(path, &row)?;
     Ok(())
 }
 
@@ -802,9 +806,8 @@ fn write_checkpoint_rotating(
     book.wall_seconds = wall_before + t_start.elapsed().as_secs_f64();
     // new file first (atomic), then rotate: at every instant at least one
     // complete checkpoint exists under one of the three names
-    let cur = dir.join("checkpoint.bin");
-    let new = dir.join("checkpoint.new.bin");
-    let prev = dir.join("checkpoint.prev.bin");
+    let rd = RunDir::new(dir);
+    let (cur, new, prev) = (rd.checkpoint(), rd.checkpoint_new(), rd.checkpoint_prev());
     write_checkpoint(&new, run, book, resolved, sampler)?;
     if cur.exists() {
         fs::rename(&cur, &prev).map_err(io_err(&prev))?;
@@ -820,9 +823,9 @@ pub fn has_checkpoint(dir: &Path) -> bool {
 
 /// Checkpoint files, newest first.
 const CHECKPOINT_FILES: [&str; 3] = [
-    "checkpoint.bin",
-    "checkpoint.new.bin",
-    "checkpoint.prev.bin",
+    crate::rundir::CHECKPOINT,
+    crate::rundir::CHECKPOINT_NEW,
+    crate::rundir::CHECKPOINT_PREV,
 ];
 
 /// Whether two resolved scenario texts describe the same run: the texts agree,

@@ -63,7 +63,7 @@ use std::time::{Instant, SystemTime, UNIX_EPOCH};
 /// The argument text replaced by the point directory.
 pub const DIR_PLACEHOLDER: &str = "{dir}";
 /// Log of a point's command (stdout and stderr, appended), inside the point directory.
-pub const POINT_LOG: &str = "point.log";
+pub use crate::rundir::POINT_LOG;
 /// Folder of the SLURM files inside the study directory.
 pub const SLURM_DIR: &str = "slurm";
 /// SLURM job-array script name.

@@ -18,6 +18,7 @@
 //! wall time of the finished ones (else the sizing model's time at the recorded speed);
 //! the sum is divided by the number of points running at once.
 
+use crate::rundir::RunDir;
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -215,10 +216,15 @@ fn last_error_line(log: &Path) -> Option<String> {
 /// Fraction of a running point's simulated time done, from its timeseries (stages at
 /// their caps).
 fn progress_fraction(dir: &Path, plan_scenario: &granum_io::scenario::Scenario) -> Option<f64> {
-    let text = fs::read_to_string(dir.join("timeseries.csv")).ok()?;
-    let last = text.lines().skip(1).last()?;
-    let mut f = last.split(',');
-    let (stage, t) = (f.next()?, f.next()?.parse::<f64>().ok()?);
+    let path = RunDir::new(dir).timeseries();
+    let text = fs::read_to_string(&path).ok()?;
+    // the last complete row (a running point may be writing the next one)
+    let last_line = text.lines().filter(|l| !l.is_empty()).next_back()?;
+    let header = text.lines().next()?;
+    let last = crate::timeseries::parse(&format!("{header}\n{last_line}\n"), &path)
+        .ok()?
+        .pop()?;
+    let (stage, t) = (last.stage.as_str(), last.time);
     let st = &plan_scenario.stages;
     let before = match stage {
         "walls" => 0.0,

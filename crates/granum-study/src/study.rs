@@ -7,6 +7,7 @@
 //! the commands it hands to the schedulers (its own `run-point` and
 //! `study --collect`) are its business.
 
+use crate::rundir::RunDir;
 use std::path::{Path, PathBuf};
 
 use granum_io::scenario::{Scenario, ScenarioError};
@@ -209,7 +210,10 @@ pub fn prepare_shared_beds(
 ) -> Result<(), StudyError> {
     for r in 0..replicas.max(1) {
         let bed = replica_dir(out, r).join(BED_DIR);
-        if bed.join("stage_fill.bin").is_file() {
+        if RunDir::new(&bed)
+            .stage_file(crate::cell::Stage::Fill)
+            .is_file()
+        {
             continue;
         }
         starting(&bed);

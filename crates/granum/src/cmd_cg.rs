@@ -5,6 +5,7 @@ use crate::args::{AnalyzeArgs, CgArgs};
 use anyhow::{bail, Result};
 use granum_study::cgrun::{coarse_grain_again, CgOverrides};
 use granum_study::foreign::{coarse_grain_foreign, write_foreign_fields, ForeignCg};
+use granum_study::rundir::RunDir;
 
 /// `granum cg DIR`, or `granum cg --lammps/--mercury/--plain ... --out DIR`.
 pub fn cg(a: CgArgs) -> Result<()> {
@@ -134,6 +135,6 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
         m.p_mean.value,
         m.steady.as_ref().map(|s| s.summary()).unwrap_or_default()
     );
-    eprintln!("wrote {}", a.dir.join("metrics.json").display());
+    eprintln!("wrote {}", RunDir::new(&a.dir).metrics().display());
     Ok(())
 }

@@ -21,8 +21,9 @@ fn fmt_opt(v: Option<f64>) -> String {
 /// The table as CSV text (header plus one line per row; empty cells for missing
 /// values; floats in shortest round-trip form).
 pub fn rows_to_csv(rows: &[StudyRow]) -> String {
-    let mut s = study_csv_header().join(",");
-    s.push('\n');
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let to_mem = "writing CSV to memory";
+    w.write_record(study_csv_header()).expect(to_mem);
     for r in rows {
         let mut cells = vec![
             r.name.clone(),
@@ -34,41 +35,47 @@ pub fn rows_to_csv(rows: &[StudyRow]) -> String {
         ];
         cells.extend(NUM_COLUMNS.iter().map(|c| fmt_opt(c.1(r))));
         cells.push(r.steady_by.clone());
-        s.push_str(&cells.join(","));
-        s.push('\n');
+        w.write_record(&cells).expect(to_mem);
     }
-    s
+    String::from_utf8(w.into_inner().expect(to_mem)).expect("CSV of UTF-8 cells")
 }
 
 /// Parses CSV text made by [`rows_to_csv`]; `origin` names the source in errors.
 pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, CampaignError> {
-    let err = |line: usize, msg: String| CampaignError::Csv {
+    let err = |line: u64, msg: String| CampaignError::Csv {
         path: origin.to_string(),
-        line,
+        line: line as usize,
         msg,
     };
     let header_want = study_csv_header();
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines.next().ok_or_else(|| err(1, "empty file".into()))?;
-    let cols: Vec<&str> = header.trim().split(',').collect();
-    if cols != header_want {
+    let mut rd = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header = rd.headers().map_err(|e| err(1, e.to_string()))?.clone();
+    if header.is_empty() || header.iter().all(str::is_empty) {
+        return Err(err(1, "empty file".into()));
+    }
+    if header.iter().ne(header_want.iter().copied()) {
         return Err(err(
             1,
             format!("header must be `{}`", header_want.join(",")),
         ));
     }
     let mut rows = Vec::new();
-    for (i, line) in lines {
-        let ln = i + 1;
-        let c: Vec<&str> = line.trim_end_matches('\r').split(',').collect();
-        if c.len() != header_want.len() {
-            return Err(err(
-                ln,
-                format!("{} cells, expected {}", c.len(), header_want.len()),
-            ));
+    for rec in rd.records() {
+        let c = rec.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            match e.kind() {
+                csv::ErrorKind::UnequalLengths {
+                    expected_len, len, ..
+                } => err(line, format!("{len} cells, expected {expected_len}")),
+                _ => err(line, e.to_string()),
+            }
+        })?;
+        let ln = c.position().map_or(0, |p| p.line());
+        if c.iter().all(str::is_empty) {
+            continue;
         }
         let coef = |k: usize| -> Result<Coef, CampaignError> {
             c[k].parse()
@@ -80,14 +87,14 @@ pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, Campaign
             }
             c[k].parse::<f64>()
                 .map(Some)
-                .map_err(|e| err(ln, format!("{}: `{}`: {e}", header_want[k], c[k])))
+                .map_err(|e| err(ln, format!("{}: `{}`: {e}", header_want[k], &c[k])))
         };
         let mut letters = c[1].chars();
         let campaign = match (letters.next(), letters.next()) {
             (Some(l), None) => Campaign::from_letter(l),
             _ => None,
         }
-        .ok_or_else(|| err(ln, format!("campaign `{}` is not A-F", c[1])))?;
+        .ok_or_else(|| err(ln, format!("campaign `{}` is not A-F", &c[1])))?;
         let mut row = StudyRow {
             name: c[0].to_string(),
             campaign,

@@ -8,10 +8,10 @@ use crate::analysis::Metrics;
 
 use super::error::{io_err, CampaignError};
 
-/// File with a point's analysis products.
-pub const METRICS_FILE: &str = "metrics.json";
 /// Marker written last, when the point's products are complete.
-pub const DONE_MARKER: &str = "done";
+pub use crate::rundir::DONE as DONE_MARKER;
+/// File with a point's analysis products.
+pub use crate::rundir::METRICS as METRICS_FILE;
 
 /// Whether a point directory holds finished products: the [`DONE_MARKER`] file exists
 /// and [`METRICS_FILE`] parses as [`Metrics`].
