@@ -44,8 +44,11 @@ pub struct CellSpec {
     pub radius_ratio: f64,
     /// Material density (6/π gives mass 8 r³).
     pub density: f64,
+    /// Contact-law parameters (stiffnesses, damping, friction coefficients).
     pub contact: ContactParams,
+    /// Time step, in √(d/g).
     pub dt: f64,
+    /// Run even when `dt` exceeds the stability limit of the contact law.
     pub allow_unstable_dt: bool,
     /// |g| along −z.
     pub gravity: f64,
@@ -70,7 +73,9 @@ pub struct CellSpec {
     /// narrow skin keeps fewer candidate pairs (less memory traffic per step).
     /// Results do not depend on either skin, bit for bit.
     pub shear_skin: f64,
+    /// Worker threads of the engine (results do not depend on it).
     pub threads: usize,
+    /// Seed of the random stream (wall particles, pour positions).
     pub seed: u64,
 }
 
@@ -168,13 +173,18 @@ impl CellSpec {
 /// Where a cell run stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Stage {
+    /// Fixed wall particles are placed and a pour settles on the bottom.
     Walls,
+    /// The flow particles are poured and settle.
     Fill,
+    /// The walls move; the fields are sampled.
     Shear,
+    /// Every stage is complete.
     Done,
 }
 
 impl Stage {
+    /// The stage's name as written in files (`walls`, `fill`, `shear`, `done`).
     pub fn name(self) -> &'static str {
         match self {
             Stage::Walls => "walls",
@@ -183,6 +193,7 @@ impl Stage {
             Stage::Done => "done",
         }
     }
+    /// The stage of a name written by [`Stage::name`].
     pub fn from_name(s: &str) -> Option<Self> {
         Some(match s {
             "walls" => Stage::Walls,
@@ -205,14 +216,23 @@ pub enum Progress {
     Running,
     /// A stage just finished; the new stage is given. `settled` is false when
     /// the settling criterion was not met within `max_settle_time`.
-    StageDone { finished: Stage, settled: bool },
+    StageDone {
+        /// The stage that finished.
+        finished: Stage,
+        /// Whether its settling criterion was met.
+        settled: bool,
+    },
 }
 
 /// A cell run: the stage, its simulation and the random stream.
 pub struct CellRun {
+    /// The cell's recipe.
     pub spec: CellSpec,
+    /// The stage now running.
     pub stage: Stage,
+    /// The engine.
     pub sim: Simulation,
+    /// The run's random stream.
     pub rng: Xoshiro256pp,
     /// Flow particles removed at the end of the fill because they had settled
     /// inside the rough wall layer.
@@ -245,9 +265,13 @@ pub const POUR_ENERGY_GROWTH: f64 = 1e-2;
 /// Everything a checkpoint needs besides the spec.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellState {
+    /// The stage now running.
     pub stage: Stage,
+    /// Flow particles removed from the rough wall layer at the end of the fill.
     pub removed_from_walls: usize,
+    /// The random stream's state.
     pub rng: [u64; 4],
+    /// The engine's state.
     pub sim: SimState,
 }
 
@@ -594,15 +618,21 @@ fn remove_trapped(state: &mut SimState, hw: f64) -> usize {
 /// Per-sample global quantities.
 #[derive(Debug, Clone, Copy)]
 pub struct CellObservables {
+    /// Stage at the time of the sample.
     pub stage: Stage,
+    /// Simulated time.
     pub time: f64,
+    /// Energies, contact count and largest overlap.
     pub diagnostics: granum_dem::Diagnostics,
     /// y force exerted on the wall particles with x > 0 (by the flow).
     pub wall_force_y_right: f64,
     /// y force on the wall particles with x ≤ 0.
     pub wall_force_y_left: f64,
+    /// Bed height: the 95th percentile of the flow particles' tops, in d.
     pub bed_height: f64,
+    /// Flow particles.
     pub n_free: usize,
+    /// Fixed (wall) particles.
     pub n_fixed: usize,
 }
 

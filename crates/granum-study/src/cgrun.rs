@@ -24,14 +24,21 @@ use std::path::{Path, PathBuf};
 /// CG settings of one run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CgSettings {
+    /// Kernel width w (standard deviation of the Gaussian), in d.
     pub width: f64,
+    /// Kernel cutoff radius, in d.
     pub cutoff: f64,
+    /// Grid points along x.
     pub nx: usize,
+    /// Grid points along z.
     pub nz: usize,
     /// Grid domain: x ∈ [x0, x1], z ∈ [z0, z1]; y extent divides the sums.
     pub domain: Domain,
+    /// Averaging window [t0, t1) in simulated time.
     pub window: (f64, f64),
+    /// Number of blocks the window is split into (block-average errors).
     pub n_blocks: usize,
+    /// Sample every this many shear steps.
     pub sample_every_steps: u64,
 }
 
@@ -60,6 +67,7 @@ impl CgSettings {
         }
     }
 
+    /// The coarse-grainer for these settings.
     pub fn coarse_grainer(&self) -> Result<CoarseGrainer, granum_cg::CgError> {
         let k = Gaussian::with_cutoff(self.width, self.cutoff)?;
         let grid = Grid::new(&XZ, self.domain, [self.nx, 1, self.nz])?;
@@ -70,14 +78,17 @@ impl CgSettings {
 /// The on-the-fly sampler: coarse-grains every k-th shear step into the
 /// block accumulator and optionally stores the samples on disk.
 pub struct CgSampler {
+    /// The settings.
     pub settings: CgSettings,
     cg: CoarseGrainer,
+    /// The block accumulator of the time average.
     pub avg: TimeAverager,
     buffers: SampleBuffers,
     store: Option<SampleStore>,
 }
 
 impl CgSampler {
+    /// A sampler with these settings; `store` keeps every sample on disk (`samples.bin`).
     pub fn new(settings: CgSettings, store: Option<PathBuf>) -> Result<Self, RunError> {
         let cg = settings.coarse_grainer()?;
         let avg = TimeAverager::new(&cg, settings.window.0, settings.window.1, settings.n_blocks)?;
@@ -94,6 +105,7 @@ impl CgSampler {
         })
     }
 
+    /// The coarse-grainer in use.
     pub fn coarse_grainer(&self) -> &CoarseGrainer {
         &self.cg
     }
@@ -316,8 +328,11 @@ fn get3(d: &mut Decoder) -> Result<[f64; 3], DecodeError> {
 /// One stored sample, owned.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OwnedSample {
+    /// Simulated time of the sample.
     pub time: f64,
+    /// The flow and wall particles.
     pub particles: Vec<CgParticle>,
+    /// The contacts.
     pub contacts: Vec<CgContact>,
 }
 

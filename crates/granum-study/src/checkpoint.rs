@@ -12,8 +12,10 @@ pub const CELL_STATE_VERSION: u32 = 1;
 #[derive(Debug, thiserror::Error)]
 pub enum StateError {
     #[error(transparent)]
+    /// The bytes did not decode.
     Decode(#[from] DecodeError),
     #[error("inconsistent state: {0}")]
+    /// The bytes decoded but disagree with each other.
     Invalid(String),
 }
 

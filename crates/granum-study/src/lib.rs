@@ -3,6 +3,7 @@
 // Errors carry the step, particle ids and positions a user needs; they are
 // built only when a run stops, so their size costs nothing in the hot path.
 #![allow(clippy::result_large_err)]
+#![warn(missing_docs)]
 
 pub mod analysis;
 pub mod bench;

@@ -5,6 +5,7 @@
 /// xoshiro256++ with its whole state exposed for checkpoints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Xoshiro256pp {
+    /// The four state words.
     pub s: [u64; 4],
 }
 

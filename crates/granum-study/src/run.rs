@@ -28,6 +28,7 @@ use std::time::Instant;
 
 /// Container kind and version of checkpoints.
 pub const CHECKPOINT_KIND: &str = "checkpoint";
+/// Layout version of the checkpoint payload.
 pub const CHECKPOINT_VERSION: u32 = 1;
 
 /// Errors of a run, of a point's products and of their re-analysis.
@@ -196,32 +197,42 @@ impl ShearSampler for NoSampler {
 /// How a stage ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageRecord {
+    /// Stage name (`walls`, `fill`, `shear`).
     pub stage: String,
     /// False when the settling criterion was not met within the stage's time limit.
     pub settled: bool,
+    /// Simulated time at the end of the stage.
     pub end_time: f64,
+    /// Steps taken in the stage.
     pub steps: u64,
+    /// Particles at the end of the stage.
     pub particles: usize,
 }
 
 /// Progress shown while running.
 #[derive(Debug, Clone)]
 pub struct ProgressInfo {
+    /// The stage running.
     pub stage: Stage,
+    /// Simulated time.
     pub stage_time: f64,
     /// Planned length of the stage (the settling stages: their time limit).
     pub stage_target: f64,
+    /// Rate of the last reporting interval.
     pub particle_steps_per_s: f64,
     /// Estimated seconds to the end of the shear stage (None before shear).
     pub eta_s: Option<f64>,
+    /// Particles in the cell.
     pub particles: usize,
 }
 
 /// Options of a run.
 pub struct RunOptions<'a> {
+    /// Worker threads (results do not depend on it).
     pub threads: usize,
     /// Test hook: return after this many checkpoints as if killed.
     pub stop_after_checkpoints: Option<u64>,
+    /// Called with the progress at every reporting interval.
     pub progress: Option<&'a mut dyn FnMut(&ProgressInfo)>,
     /// Stop (with a checkpoint) once this stage is complete.
     pub until: Option<Stage>,
@@ -308,6 +319,7 @@ impl Default for RunOptions<'_> {
 /// How `run_cell` returned.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunOutcome {
+    /// Every stage is done; the summary as written to run.json.
     Finished(RunSummary),
     /// Stopped by `stop_after_checkpoints`, or after the stage of `until`.
     Interrupted,
@@ -319,19 +331,33 @@ pub struct RunSummary {
     /// Layout version of run.json.
     #[serde(default = "run_json_version")]
     pub format_version: u32,
+    /// Version of granum that finished the run.
     pub granum_version: String,
+    /// Scenario name.
     pub name: String,
+    /// Seed of the random stream.
     pub seed: u64,
+    /// Time step.
     pub dt: f64,
+    /// Worker threads of the last sitting.
     pub threads: usize,
+    /// Wall-clock seconds over every sitting.
     pub wall_seconds: f64,
+    /// Particle-steps over every sitting.
     pub particle_steps: f64,
+    /// Mean particle-steps per wall-clock second.
     pub particle_steps_per_second: f64,
+    /// Flow particles at the end.
     pub n_free: usize,
+    /// Fixed (wall) particles.
     pub n_fixed: usize,
+    /// Flow particles removed from the rough wall layer after the fill.
     pub removed_from_walls: usize,
+    /// Bed height at the end (95th percentile of the particle tops), in d.
     pub bed_height: f64,
+    /// How each stage ended.
     pub stages: Vec<StageRecord>,
+    /// Number of times the run was resumed from a checkpoint.
     pub resumed: u32,
     /// Hex of the 64-bit digest over every position, velocity, angular
     /// velocity and spring at the end (bit-identity check).

@@ -17,7 +17,9 @@ use granum_dem::{ContactPartner, Kind, Simulation};
 /// a run and the same run resumed from a checkpoint.
 #[derive(Debug, Default, Clone)]
 pub struct SampleBuffers {
+    /// The particles, in id order.
     pub particles: Vec<CgParticle>,
+    /// The contacts, in (particle id, partner id) order.
     pub contacts: Vec<CgContact>,
     keys: Vec<(u64, u32)>,
     scratch_p: Vec<CgParticle>,

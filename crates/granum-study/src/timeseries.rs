@@ -39,7 +39,7 @@ pub struct TimeseriesRow {
     pub wall_force_y_right: f64,
     /// y force on the left moving wall.
     pub wall_force_y_left: f64,
-    /// Height of the bed's free surface.
+    /// Bed height (95th percentile of the particle tops).
     pub bed_height: f64,
 }
 
