@@ -144,9 +144,11 @@ pub fn run(
     let label = scn.name.clone();
     let ended = run_workers(py, &mut reporter, 1, |_, hook| {
         let mut cb = hook.progress(&label);
+        let mut note = |m: &str| hook.note(m);
         let opts = RunOptions {
             threads,
             progress: Some(&mut cb),
+            notice: Some(&mut note),
             until,
             from: start_from.clone(),
             ..Default::default()

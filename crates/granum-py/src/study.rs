@@ -91,10 +91,12 @@ fn make_shared_bed(
         CgSampler::new(CgSettings::from_scenario(&scn), None).map_err(|e| e.to_string())?;
     let label = format!("bed {}", replica + 1);
     let mut cb = hook.progress(&label);
+    let mut note = |m: &str| hook.note(m);
     let opts = RunOptions {
         threads,
         until: Some(granum_study::cell::Stage::Fill),
         progress: Some(&mut cb),
+        notice: Some(&mut note),
         ..Default::default()
     };
     run_cell(&bed, &scn, &mut sampler, opts)
@@ -125,11 +127,13 @@ fn run_one(dir: &Path, preset: &str, threads: usize, hook: &Hook) -> Result<(), 
             ));
         }
     }
-    let _lock = DirLock::take(dir, ".granum-point.lock", "granum run-point")?;
+    let _lock = DirLock::take(dir, granum_study::rundir::LOCK, "granum run-point")?;
     let mut cb = hook.progress(&params.dir);
+    let mut note = |m: &str| hook.note(m);
     let opts = RunOptions {
         threads,
         progress: Some(&mut cb),
+        notice: Some(&mut note),
         from,
         ..Default::default()
     };
@@ -244,7 +248,7 @@ pub fn study<'py>(
     }
     let out = out.unwrap_or_else(|| PathBuf::from(format!("study-{preset}")));
     fs::create_dir_all(&out).map_err(|e| verr(format!("creating {}: {e}", out.display())))?;
-    let _lock = DirLock::take(&out, ".granum-study.lock", "granum study")
+    let _lock = DirLock::take(&out, granum_study::lock::STUDY_LOCK, "granum study")
         .map_err(PyRuntimeError::new_err)?;
     let replicas = replicas.max(1);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());

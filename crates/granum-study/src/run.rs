@@ -234,6 +234,9 @@ pub struct RunOptions<'a> {
     pub stop_after_checkpoints: Option<u64>,
     /// Called with the progress at every reporting interval.
     pub progress: Option<&'a mut dyn FnMut(&ProgressInfo)>,
+    /// Called with each notice for the user (the state a run starts from, a
+    /// damaged checkpoint passed over); None drops them.
+    pub notice: Option<&'a mut dyn FnMut(&str)>,
     /// Stop (with a checkpoint) once this stage is complete.
     pub until: Option<Stage>,
     /// Start a new run directory from another run's stage file
@@ -307,6 +310,7 @@ impl Default for RunOptions<'_> {
             threads: 1,
             stop_after_checkpoints: None,
             progress: None,
+            notice: None,
             until: None,
             from: None,
             stage_steps: None,
@@ -450,7 +454,10 @@ pub fn run_cell(
     let dt = spec.dt;
 
     let (mut run, mut book) = if has_checkpoint(dir) {
-        let (run, book) = load_checkpoint(dir, &spec, &resolved, sampler)?;
+        let (run, book, warning) = load_checkpoint(dir, &spec, &resolved, sampler)?;
+        if let (Some(w), Some(cb)) = (warning, opts.notice.as_mut()) {
+            cb(&w);
+        }
         (run, book)
     } else {
         container::write_file_atomic(&scn_path, |w| w.write_all(resolved.as_bytes()))?;
@@ -460,12 +467,14 @@ pub fn run_cell(
             None => CellRun::start(spec.clone())?,
             Some(f) => {
                 let (run, _) = decode_checkpoint(f, &spec, None, sampler)?;
-                eprintln!(
-                    "starting from {} (stage {}, {} particles)",
-                    f.display(),
-                    run.stage.name(),
-                    run.sim.particles().len()
-                );
+                if let Some(cb) = opts.notice.as_mut() {
+                    cb(&format!(
+                        "starting from {} (stage {}, {} particles)",
+                        f.display(),
+                        run.stage.name(),
+                        run.sim.particles().len()
+                    ));
+                }
                 run
             }
         };
@@ -920,7 +929,7 @@ fn load_checkpoint(
     spec: &CellSpec,
     resolved: &str,
     sampler: &mut dyn ShearSampler,
-) -> Result<(CellRun, Bookkeeping), RunError> {
+) -> Result<(CellRun, Bookkeeping, Option<String>), RunError> {
     let mut last_err = None;
     for f in CHECKPOINT_FILES {
         let p = dir.join(f);
@@ -928,14 +937,14 @@ fn load_checkpoint(
             continue;
         }
         match decode_checkpoint(&p, spec, Some(resolved), sampler) {
-            Ok(r) => {
-                if let Some(e) = &last_err {
-                    eprintln!(
+            Ok((run, book)) => {
+                let warning = last_err.as_ref().map(|e| {
+                    format!(
                         "warning: {e}\nwarning: resuming from the previous good checkpoint {}",
                         p.display()
-                    );
-                }
-                return Ok(r);
+                    )
+                });
+                return Ok((run, book, warning));
             }
             Err(e @ RunError::ScenarioMismatch { .. }) => return Err(e),
             Err(e) => last_err = Some(e),

@@ -163,17 +163,20 @@ impl PointJob {
     }
 
     /// Runs the point (resuming what exists) on `threads` threads, under `lock`
-    /// (from [`PointJob::lock`]); its metrics, None when the run stopped early.
-    pub fn run(
+    /// (from [`PointJob::lock`]), with progress and notices for the user; its
+    /// metrics, None when the run stopped early.
+    pub fn run<'a>(
         &self,
         lock: &DirLock,
         threads: usize,
-        progress: Option<&mut dyn FnMut(&ProgressInfo)>,
+        progress: Option<&'a mut dyn FnMut(&ProgressInfo)>,
+        notice: Option<&'a mut dyn FnMut(&str)>,
     ) -> Result<Option<Metrics>, StudyError> {
         debug_assert_eq!(lock.path(), self.dir.join(POINT_LOCK));
         let opts = RunOptions {
             threads,
             progress,
+            notice,
             from: self.from.clone(),
             ..Default::default()
         };

@@ -39,9 +39,11 @@ pub fn run(a: RunArgs) -> Result<()> {
     let dir = target.dir.clone();
     let mut prog = Progress::new(&target.scenario.name);
     let mut cb = |p: &granum_study::run::ProgressInfo| prog.show(p);
+    let mut note = |m: &str| eprintln!("{m}");
     let opts = RunOptions {
         threads: a.threads,
         progress: Some(&mut cb),
+        notice: Some(&mut note),
         until,
         from: a.from,
         ..Default::default()

@@ -31,7 +31,8 @@ pub fn run_point(a: RunPointArgs) -> Result<()> {
     note_stale(&lock);
     let mut prog = crate::progress::Progress::new(&job.params.dir);
     let mut cb = |p: &granum_study::run::ProgressInfo| prog.show(p);
-    let m = job.run(&lock, a.threads, Some(&mut cb))?;
+    let mut note = |m: &str| eprintln!("{m}");
+    let m = job.run(&lock, a.threads, Some(&mut cb), Some(&mut note))?;
     prog.finish();
     if let Some(m) = m {
         eprintln!(
