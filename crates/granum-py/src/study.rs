@@ -5,24 +5,22 @@
 //! the lock files are granum-study's and the command line's, so a study
 //! started here can be continued, inspected (`granum study --status`) or
 //! given its figures (`granum study --collect`) by the command line, and the
-//! other way round. What this file holds beyond calls into granum-study
-//! (the point's scenario, the shared bed with progress, the lock files)
-//! mirrors the command line's glue of the same name.
+//! other way round. Beyond calls into granum-study this file holds only what
+//! Python needs: the worker threads with progress and Ctrl-C, and the
+//! conversion of the table to dicts.
 
 use crate::runner::{eprint_py, run_workers, Ended, Hook, Reporter};
-use granum_io::scenario::{Preset as CellPreset, Scenario};
 use granum_study::campaign::{
-    collect_rows_replicated, replica_dir, rows_to_csv, write_csv, Campaign, NamedPoint, Plan,
-    PointParams, Preset, BED_DIR, STUDY_CSV,
+    collect_rows_replicated, replica_dir, write_csv, Campaign, Cell, NamedPoint, Plan, Preset,
+    StudyRow, BED_DIR, STUDY_CSV,
 };
-use granum_study::cgrun::{CgSampler, CgSettings};
-use granum_study::run::{run_cell, RunOptions};
+use granum_study::run::RunOptions;
 use granum_study::rundir::RunDir;
+use granum_study::study::PointJob;
 use granum_study::study_record::StudyRecord;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -31,45 +29,16 @@ fn verr(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// The scenario of a point: the cell preset with the point's friction and
-/// name, and the replica's seed.
-pub fn point_scenario(cell: CellPreset, params: &PointParams) -> Scenario {
-    let mut s = cell.scenario();
-    let f = params.friction();
-    s.contact.mu_s = f.mu_s.as_f64();
-    s.contact.mu_r = f.mu_r.as_f64();
-    s.contact.mu_t = f.mu_t.as_f64();
-    s.name = params.dir.clone();
-    s.seed += u64::from(params.replica);
-    s
-}
-
-/// The directory locks of the command line (OS file locks, released when
-/// the holder ends), with the error as a message.
-pub struct DirLock;
-
-impl DirLock {
-    /// Takes `dir/name` for `what`.
-    pub fn take(
-        dir: &Path,
-        name: &str,
-        what: &'static str,
-    ) -> Result<granum_study::lock::DirLock, String> {
-        granum_study::lock::DirLock::take(dir, name, what).map_err(|e| e.to_string())
-    }
-}
-
-/// Makes the shared bed of a (replica) study directory, as the command line
-/// does (the reference point's walls and fill with the replica's seed), with
-/// progress and stop points.
+/// Makes the shared bed of a (replica) study directory with the command
+/// line's recipe ([`granum_study::study::shared_bed_scenario`]), with progress
+/// and stop points.
 fn make_shared_bed(
     dir: &Path,
-    preset: &str,
+    preset: Preset,
     replica: u32,
     threads: usize,
     hook: &Hook,
 ) -> Result<(), String> {
-    let cell = CellPreset::from_name(preset).map_err(|e| e.to_string())?;
     let bed = dir.join(BED_DIR);
     if RunDir::new(&bed)
         .stage_file(granum_study::cell::Stage::Fill)
@@ -77,71 +46,39 @@ fn make_shared_bed(
     {
         return Ok(());
     }
-    let mut scn = cell.scenario();
-    scn.contact.mu_s = 0.5;
-    scn.contact.mu_r = 0.0;
-    scn.contact.mu_t = 0.0;
-    scn.seed += u64::from(replica);
-    scn.name = format!("shared bed, replica {}", replica + 1);
     hook.note(format!(
         "making the shared bed {} (walls and fill)",
         bed.display()
     ));
-    let mut sampler =
-        CgSampler::new(CgSettings::from_scenario(&scn), None).map_err(|e| e.to_string())?;
     let label = format!("bed {}", replica + 1);
     let mut cb = hook.progress(&label);
     let mut note = |m: &str| hook.note(m);
     let opts = RunOptions {
         threads,
-        until: Some(granum_study::cell::Stage::Fill),
         progress: Some(&mut cb),
         notice: Some(&mut note),
         ..Default::default()
     };
-    run_cell(&bed, &scn, &mut sampler, opts)
-        .map_err(|e| format!("shared bed {}: {e}", bed.display()))?;
-    if !RunDir::new(&bed)
-        .stage_file(granum_study::cell::Stage::Fill)
-        .is_file()
-    {
-        return Err(format!(
-            "{}: the bed was not made (no stage file after the fill)",
-            bed.display()
-        ));
-    }
-    Ok(())
+    let scn = granum_study::study::shared_bed_scenario(preset, replica);
+    granum_study::point::prepare_bed(&bed, &scn, opts)
+        .map(|_| ())
+        .map_err(|e| format!("shared bed {}: {e}", bed.display()))
 }
 
-/// Runs one point directory (its params.json says what).
-fn run_one(dir: &Path, preset: &str, threads: usize, hook: &Hook) -> Result<(), String> {
-    let cell = CellPreset::from_name(preset).map_err(|e| e.to_string())?;
-    let params = PointParams::read(dir).map_err(|e| e.to_string())?;
-    let scn = point_scenario(cell, &params);
-    let from = params.bed.as_ref().map(|b| dir.join(b));
-    if let Some(f) = &from {
-        if !f.is_file() {
-            return Err(format!(
-                "the shared bed {} does not exist (run with shared_bed=True to make it)",
-                f.display()
-            ));
-        }
-    }
-    let _lock = DirLock::take(dir, granum_study::rundir::LOCK, "granum run-point")?;
-    let mut cb = hook.progress(&params.dir);
+/// Runs one point directory (its params.json says what) as `granum
+/// run-point` does: under the point's lock, resuming what exists.
+fn run_one(dir: &Path, preset: Preset, threads: usize, hook: &Hook) -> Result<(), String> {
+    let job = PointJob::load(dir, preset).map_err(|e| e.to_string())?;
+    let lock = job.lock().map_err(|e| e.to_string())?;
+    let mut cb = hook.progress(&job.params.dir);
     let mut note = |m: &str| hook.note(m);
-    let opts = RunOptions {
-        threads,
-        progress: Some(&mut cb),
-        notice: Some(&mut note),
-        from,
-        ..Default::default()
-    };
-    let m = granum_study::point::run_point(dir, &scn, opts).map_err(|e| e.to_string())?;
+    let m = job
+        .run(&lock, threads, Some(&mut cb), Some(&mut note))
+        .map_err(|e| e.to_string())?;
     if let Some(m) = m {
         hook.note(format!(
             "{}: S/d = {:.3} ± {:.3}, peak sqrt(K2)/p (away from the walls) = {:.4} ± {:.4}",
-            params.dir,
+            job.params.dir,
             m.s_over_d.value,
             m.s_over_d.stderr.unwrap_or(f64::NAN),
             m.skew_max_inner.map_or(f64::NAN, |e| e.value),
@@ -151,21 +88,16 @@ fn run_one(dir: &Path, preset: &str, threads: usize, hook: &Hook) -> Result<(), 
     Ok(())
 }
 
-/// The study table as a list of dicts (empty cells as None, numbers as float).
-fn rows_to_py<'py>(py: Python<'py>, csv: &str) -> PyResult<Bound<'py, PyList>> {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+/// The study table as a list of dicts (missing numbers as None).
+fn rows_to_py<'py>(py: Python<'py>, rows: &[StudyRow]) -> PyResult<Bound<'py, PyList>> {
     let out = PyList::empty(py);
-    for line in lines {
+    for r in rows {
         let d = PyDict::new(py);
-        for (k, cell) in header.iter().zip(line.split(',')) {
-            if cell.is_empty() {
-                d.set_item(k, py.None())?;
-            } else if let (Ok(v), false) = (cell.parse::<f64>(), matches!(*k, "name" | "campaign"))
-            {
-                d.set_item(k, v)?;
-            } else {
-                d.set_item(k, cell)?;
+        for (k, cell) in r.cells() {
+            match cell {
+                Cell::Text(t) => d.set_item(k, t)?,
+                Cell::Coef(c) => d.set_item(k, c.as_f64())?,
+                Cell::Num(v) => d.set_item(k, v.filter(|x| x.is_finite()))?,
             }
         }
         out.append(d)?;
@@ -225,7 +157,6 @@ pub fn study<'py>(
     quiet: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let study_preset: Preset = preset.parse().map_err(verr)?;
-    let cell = CellPreset::from_name(preset).map_err(verr)?;
     let plan = Plan::new(study_preset);
     let named: Vec<NamedPoint> = points
         .unwrap_or_default()
@@ -234,12 +165,7 @@ pub fn study<'py>(
         .collect::<Result<_, _>>()
         .map_err(|e| verr(format!("points: {e}")))?;
     let camps = parse_campaigns(&campaigns.unwrap_or_default())?;
-    let selected: Vec<String> = plan
-        .select(&named, &camps)
-        .map_err(verr)?
-        .into_iter()
-        .map(|d| d.dir_name())
-        .collect();
+    let selected = granum_study::study::select(&plan, &named, &camps).map_err(verr)?;
     let result = PyDict::new(py);
     result.set_item("selected", selected.clone())?;
     if dry_run {
@@ -247,38 +173,23 @@ pub fn study<'py>(
         return Ok(result);
     }
     let out = out.unwrap_or_else(|| PathBuf::from(format!("study-{preset}")));
-    fs::create_dir_all(&out).map_err(|e| verr(format!("creating {}: {e}", out.display())))?;
-    let _lock = DirLock::take(&out, granum_study::lock::STUDY_LOCK, "granum study")
-        .map_err(PyRuntimeError::new_err)?;
+    let _lock = granum_study::study::lock_study(&out)
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let replicas = replicas.max(1);
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let split = granum_study::layout::choose_split(
-        cell.scenario().n_flow(),
+    let split = granum_study::study::local_split(
+        study_preset,
         selected.len() * replicas as usize,
-        cores,
         jobs,
         threads,
     );
-    for r in 0..replicas {
-        plan.write_point_dirs_with(&replica_dir(&out, r), r, shared_bed)
-            .map_err(verr)?;
-    }
+    granum_study::study::write_point_dirs(&plan, &out, replicas, shared_bed).map_err(verr)?;
     let mut record = StudyRecord::open(&out, preset).map_err(verr)?;
     let mut ran = Vec::new();
     let mut failed: Vec<(String, String)> = Vec::new();
     if !collect {
         record.select(&selected);
         record.write(&out).map_err(verr)?;
-        let pending: Vec<PathBuf> = (0..replicas)
-            .flat_map(|r| {
-                let dir = replica_dir(&out, r);
-                plan.pending(&dir)
-                    .into_iter()
-                    .filter(|d| selected.contains(&d.dir_name()))
-                    .map(|d| plan.point_dir(&dir, d))
-                    .collect::<Vec<_>>()
-            })
-            .collect();
+        let pending = granum_study::study::pending_points(&plan, &out, replicas, &selected);
         if !quiet {
             eprint_py(
                 py,
@@ -299,7 +210,9 @@ pub fn study<'py>(
         if shared_bed {
             let ended = run_workers(py, &mut reporter, 1, |_, hook| {
                 (0..replicas)
-                    .map(|r| make_shared_bed(&replica_dir(&out, r), preset, r, split.threads, hook))
+                    .map(|r| {
+                        make_shared_bed(&replica_dir(&out, r), study_preset, r, split.threads, hook)
+                    })
                     .collect::<Result<Vec<()>, String>>()
             })?;
             match ended {
@@ -320,7 +233,7 @@ pub fn study<'py>(
             }
             let k = next.fetch_add(1, Ordering::SeqCst);
             let Some(dir) = pending.get(k) else { break };
-            let r = run_one(dir, preset, split.threads, hook);
+            let r = run_one(dir, study_preset, split.threads, hook);
             if let Err(e) = &r {
                 hook.note(format!("point failed: {}: {e}", dir.display()));
             }
@@ -368,7 +281,7 @@ pub fn study<'py>(
     }
     result.set_item("out", out.display().to_string())?;
     result.set_item("csv", csv_path.display().to_string())?;
-    result.set_item("rows", rows_to_py(py, &rows_to_csv(&rows))?)?;
+    result.set_item("rows", rows_to_py(py, &rows)?)?;
     result.set_item("ran", ran)?;
     let f = PyDict::new(py);
     for (k, v) in failed {

@@ -171,20 +171,20 @@ pub fn run_point(
 }
 
 /// Makes (or finishes) a shared bed in `dir`: the walls and fill stages of
-/// `scenario`, stopping after the fill; returns its `stage_fill.bin`.
+/// `scenario`, stopping after the fill (whatever `opts.until` says); returns
+/// its `stage_fill.bin`.
 pub fn prepare_bed(
     dir: &Path,
     scenario: &Scenario,
-    threads: usize,
+    opts: RunOptions,
 ) -> Result<std::path::PathBuf, RunError> {
     let file = RunDir::new(dir).stage_file(crate::cell::Stage::Fill);
     if file.is_file() {
         return Ok(file);
     }
     let opts = RunOptions {
-        threads,
         until: Some(crate::cell::Stage::Fill),
-        ..Default::default()
+        ..opts
     };
     // the stage file carries the (still empty) CG accumulator, as that of a
     // point's own fill does, so that the points can start from it

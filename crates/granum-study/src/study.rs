@@ -220,7 +220,11 @@ pub fn prepare_shared_beds(
             continue;
         }
         starting(&bed);
-        crate::point::prepare_bed(&bed, &shared_bed_scenario(preset, r), threads).map_err(
+        let opts = RunOptions {
+            threads,
+            ..Default::default()
+        };
+        crate::point::prepare_bed(&bed, &shared_bed_scenario(preset, r), opts).map_err(
             |source| StudyError::Bed {
                 dir: bed.clone(),
                 source,

@@ -7,7 +7,7 @@ use std::path::Path;
 use super::campaigns::Campaign;
 use super::coef::Coef;
 use super::error::{io_err, CampaignError};
-use super::rows::{study_csv_header, StudyRow, NUM_COLUMNS};
+use super::rows::{study_csv_header, Cell, StudyRow, NUM_COLUMNS};
 
 /// The results table.
 pub const STUDY_CSV: &str = "study.csv";
@@ -25,16 +25,15 @@ pub fn rows_to_csv(rows: &[StudyRow]) -> String {
     let to_mem = "writing CSV to memory";
     w.write_record(study_csv_header()).expect(to_mem);
     for r in rows {
-        let mut cells = vec![
-            r.name.clone(),
-            r.campaign.to_string(),
-            r.value.to_string(),
-            r.mu_s.to_string(),
-            r.mu_r.to_string(),
-            r.mu_t.to_string(),
-        ];
-        cells.extend(NUM_COLUMNS.iter().map(|c| fmt_opt(c.1(r))));
-        cells.push(r.steady_by.clone());
+        let cells: Vec<String> = r
+            .cells()
+            .into_iter()
+            .map(|(_, c)| match c {
+                Cell::Text(t) => t,
+                Cell::Coef(c) => c.to_string(),
+                Cell::Num(v) => fmt_opt(v),
+            })
+            .collect();
         w.write_record(&cells).expect(to_mem);
     }
     String::from_utf8(w.into_inner().expect(to_mem)).expect("CSV of UTF-8 cells")

@@ -42,4 +42,4 @@ pub use self::done::{
 pub use self::error::CampaignError;
 pub use self::plan::Plan;
 pub use self::points::{replica_dir, DistinctPoint, NamedPoint, PointParams, BED_DIR, PARAMS_FILE};
-pub use self::rows::{collect_rows, collect_rows_replicated, study_csv_header, StudyRow};
+pub use self::rows::{collect_rows, collect_rows_replicated, study_csv_header, Cell, StudyRow};

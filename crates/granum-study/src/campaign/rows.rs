@@ -186,7 +186,39 @@ pub fn study_csv_header() -> Vec<&'static str> {
     h
 }
 
+/// One cell of the table: text (name, campaign, steady_by), a resistance
+/// coefficient, or a number (None where the value is missing).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    /// A text cell.
+    Text(String),
+    /// A coefficient, written as given in the plan.
+    Coef(Coef),
+    /// A numeric cell.
+    Num(Option<f64>),
+}
+
 impl StudyRow {
+    /// The row's cells under their column names, in file order
+    /// ([`study_csv_header`]).
+    pub fn cells(&self) -> Vec<(&'static str, Cell)> {
+        let mut c = vec![
+            ("name", Cell::Text(self.name.clone())),
+            ("campaign", Cell::Text(self.campaign.to_string())),
+            ("value", Cell::Coef(self.value)),
+            ("mu_s", Cell::Coef(self.mu_s)),
+            ("mu_r", Cell::Coef(self.mu_r)),
+            ("mu_t", Cell::Coef(self.mu_t)),
+        ];
+        c.extend(
+            NUM_COLUMNS
+                .iter()
+                .map(|col| (col.0, Cell::Num(col.1(self)))),
+        );
+        c.push(("steady_by", Cell::Text(self.steady_by.clone())));
+        c
+    }
+
     /// The row of a named point, filled from its metrics when given.
     pub fn new(p: &NamedPoint, m: Option<&Metrics>) -> Self {
         let f = p.friction();
