@@ -213,24 +213,75 @@ fn failed_write_leaves_the_previous_file_intact() {
     );
 }
 
+/// Makes `dir` refuse new files: without privileges by its permissions; with
+/// them (root ignores permissions) by mounting a tmpfs there and remounting
+/// it read-only once `prepare` has written into it. Returns a guard that
+/// undoes it, or None (with the reason on stderr) when neither works.
+#[cfg(unix)]
+fn read_only_dir(dir: &std::path::Path, prepare: impl FnOnce()) -> Option<impl Drop> {
+    use std::os::unix::fs::PermissionsExt;
+    use std::process::Command;
+    enum Undo {
+        Permissions(std::path::PathBuf),
+        Mount(std::path::PathBuf),
+    }
+    impl Drop for Undo {
+        fn drop(&mut self) {
+            match self {
+                Undo::Permissions(d) => {
+                    let _ = std::fs::set_permissions(&*d, std::fs::Permissions::from_mode(0o755));
+                }
+                Undo::Mount(d) => {
+                    let _ = Command::new("umount").arg(&*d).status();
+                }
+            }
+        }
+    }
+    let probe = dir.join("probe");
+    std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o555)).unwrap();
+    if std::fs::write(&probe, b"").is_err() {
+        // permissions are honoured: write the previous file with them relaxed
+        std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o755)).unwrap();
+        prepare();
+        std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o555)).unwrap();
+        return Some(Undo::Permissions(dir.to_path_buf()));
+    }
+    let _ = std::fs::remove_file(&probe);
+    std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let run = |args: &[&str]| {
+        Command::new("mount")
+            .args(args)
+            .arg(dir)
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    if !run(&["-t", "tmpfs", "-o", "size=64k", "tmpfs"]) {
+        eprintln!(
+            "skipped: directory permissions are ignored here (root) and no tmpfs can be \
+             mounted to make a read-only directory"
+        );
+        return None;
+    }
+    let undo = Undo::Mount(dir.to_path_buf());
+    prepare();
+    if !run(&["-o", "remount,ro"]) {
+        eprintln!("skipped: the tmpfs could not be remounted read-only");
+        return None;
+    }
+    Some(undo)
+}
+
 #[cfg(unix)]
 #[test]
 fn read_only_directory_leaves_the_previous_file_intact() {
-    use std::os::unix::fs::PermissionsExt;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("state.ckpt");
-    container::write_atomic(&path, "checkpoint", 1, b"old").unwrap();
-    std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o555)).unwrap();
-    // Root ignores directory permissions; then there is nothing to test here.
-    let probe = dir.path().join("probe");
-    if std::fs::write(&probe, b"").is_ok() {
-        let _ = std::fs::remove_file(&probe);
-        std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o755)).unwrap();
-        eprintln!("skipped: running with permissions that ignore a read-only directory (root)");
+    let Some(_undo) = read_only_dir(dir.path(), || {
+        container::write_atomic(&path, "checkpoint", 1, b"old").unwrap();
+    }) else {
         return;
-    }
+    };
     let e = container::write_atomic(&path, "checkpoint", 1, b"new").unwrap_err();
-    std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o755)).unwrap();
     assert!(
         e.to_string().contains("cannot create a temporary file"),
         "{e}"
