@@ -11,37 +11,8 @@ use crate::kernel::Gaussian;
 use crate::sample::{CgContact, CgParticle, ContactKind, Snapshot};
 use crate::sums::CoarseGrainer;
 use crate::{CgError, Grid};
+use granum_rng::SplitMix64;
 use std::time::Instant;
-
-/// SplitMix64, for reproducible synthetic data.
-#[derive(Clone, Debug)]
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Uniform in [a, b).
-    pub fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.uniform()
-    }
-    /// A random unit vector (uniform on the sphere).
-    pub fn unit_vector(&mut self) -> [f64; 3] {
-        let z = self.range(-1.0, 1.0);
-        let phi = self.range(0.0, 2.0 * std::f64::consts::PI);
-        let s = (1.0 - z * z).sqrt();
-        [s * phi.cos(), s * phi.sin(), z]
-    }
-}
 
 /// Synthetic particles and contacts of the given sizes (see the module docs).
 pub fn synthetic_snapshot(
@@ -49,7 +20,7 @@ pub fn synthetic_snapshot(
     n_contacts: usize,
     seed: u64,
 ) -> (Vec<CgParticle>, Vec<CgContact>) {
-    let mut rng = SplitMix64(seed);
+    let mut rng = SplitMix64::new(seed);
     let parts: Vec<CgParticle> = (0..n_particles)
         .map(|_| CgParticle {
             pos: [
@@ -82,7 +53,7 @@ pub fn synthetic_snapshot(
                 parts[(rng.next_u64() % parts.len() as u64) as usize].pos
             };
             let n = rng.unit_vector();
-            let boundary = rng.uniform() < 0.1;
+            let boundary = rng.next_f64() < 0.1;
             let len = if boundary { 0.495 } else { 0.99 };
             let branch = [n[0] * len, n[1] * len, n[2] * len];
             let half = 0.495;

@@ -6,8 +6,9 @@
 mod common;
 
 use common::*;
-use granum_cg::bench::{synthetic_snapshot, SplitMix64};
+use granum_cg::bench::synthetic_snapshot;
 use granum_cg::*;
+use granum_rng::SplitMix64;
 
 fn fields_of(cg: &CoarseGrainer, parts: &[CgParticle], contacts: &[CgContact]) -> Fields {
     let mut avg = TimeAverager::new(cg, 0.0, 1.0, 1).unwrap();
@@ -27,7 +28,7 @@ fn fields_of(cg: &CoarseGrainer, parts: &[CgParticle], contacts: &[CgContact]) -
 /// torques assigned as in docs/physics.md §1.7.
 fn torqued(seed: u64) -> (Vec<CgParticle>, Vec<CgContact>, [f64; 3]) {
     let pk = random_packing(400, 8.0, 4.0, 6.0, seed);
-    let mut rng = SplitMix64(seed + 100);
+    let mut rng = SplitMix64::new(seed + 100);
     let mut parts = pk.particles.clone();
     let mut contacts = Vec::new();
     let mut boundary_couples = [0.0; 3];

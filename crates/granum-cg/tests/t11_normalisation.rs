@@ -142,7 +142,7 @@ fn line_weights_agree_with_pointwise_value() {
 /// segments of all lengths and orientations, several widths and grids.
 #[test]
 fn row_evaluation_matches_closed_form_for_random_segments() {
-    let mut rng = granum_cg::bench::SplitMix64(99);
+    let mut rng = granum_rng::SplitMix64::new(99);
     let mut lw = LineWeights::new();
     let mut worst: f64 = 0.0;
     let mut worst_rel: f64 = 0.0;
@@ -207,7 +207,7 @@ fn row_evaluation_matches_closed_form_for_random_segments() {
 /// integrated by 64 panels of 8-point Gauss–Legendre (near machine precision).
 #[test]
 fn row_evaluation_accuracy_against_quadrature() {
-    let mut rng = granum_cg::bench::SplitMix64(7);
+    let mut rng = granum_rng::SplitMix64::new(7);
     let mut lw = LineWeights::new();
     let grid = Grid::study_default();
     for &w in &[1.0, 1.7, 0.5] {

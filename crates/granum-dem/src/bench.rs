@@ -4,20 +4,8 @@
 
 use crate::{ContactParams, Domain, Kind, Particles, SimConfig, Simulation, SpeciesTable};
 use glam::DVec3;
+use granum_rng::SplitMix64;
 use std::time::Instant;
-
-/// SplitMix64: a tiny deterministic stream for building workloads.
-struct Mix(u64);
-impl Mix {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut x = self.0;
-        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        x ^= x >> 31;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 /// A loose lattice of about `n` free spheres (radii uniform in the study's
 /// range, density 6/π) over a fixed bottom layer, in a box periodic in x and y.
@@ -28,13 +16,13 @@ pub fn layered_packing(n: usize, seed: u64) -> (Particles, Domain) {
     let side = ((n as f64 / 20.0).sqrt()).round().max(2.0) as usize; // ~20 layers
     let layers = n.div_ceil(side * side);
     let l = side as f64 * a;
-    let mut rng = Mix(seed);
+    let mut rng = SplitMix64::new(seed);
     let mut p = Particles::new();
     let density = 6.0 / std::f64::consts::PI;
     // fixed bottom layer (created first: lower ids, so it is P in its contacts)
     for iy in 0..side {
         for ix in 0..side {
-            let r = r_min + (r_max - r_min) * rng.next();
+            let r = r_min + (r_max - r_min) * rng.next_f64();
             let pos = DVec3::new((ix as f64 + 0.5) * a, (iy as f64 + 0.5) * a, 0.0);
             p.add_sphere(pos, r, density, 0, Kind::Fixed);
         }
@@ -46,12 +34,12 @@ pub fn layered_packing(n: usize, seed: u64) -> (Particles, Domain) {
                 if count == n {
                     break 'outer;
                 }
-                let r = r_min + (r_max - r_min) * rng.next();
+                let r = r_min + (r_max - r_min) * rng.next_f64();
                 // alternate layers shifted by half a spacing, plus a small
                 // jitter: the columns cannot stand and the bed settles randomly
                 let shift = if iz % 2 == 1 { 0.5 * a } else { 0.0 };
-                let jx = 0.05 * (rng.next() - 0.5);
-                let jy = 0.05 * (rng.next() - 0.5);
+                let jx = 0.05 * (rng.next_f64() - 0.5);
+                let jy = 0.05 * (rng.next_f64() - 0.5);
                 let pos = DVec3::new(
                     (ix as f64 + 0.5) * a + shift + jx,
                     (iy as f64 + 0.5) * a + shift + jy,

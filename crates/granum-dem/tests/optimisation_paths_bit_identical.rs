@@ -15,6 +15,7 @@
 //! (`f64::to_bits`), keyed by particle ids.
 
 use granum_dem::*;
+use granum_rng::SplitMix64;
 
 const N_SIDE: usize = 8;
 const SPACING: f64 = 1.12;
@@ -22,23 +23,10 @@ const LAYERS: usize = 6;
 const R_MIN: f64 = 0.440559;
 const R_MAX: f64 = 0.555070;
 
-/// SplitMix64 (self-contained: the test does not share helpers).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut x = self.0;
-        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        x ^= x >> 31;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-    fn vec(&mut self, a: f64) -> DVec3 {
-        DVec3::new(self.range(-a, a), self.range(-a, a), self.range(-a, a))
-    }
+/// A vector with components uniform in [−a, a), drawn x, y, z (the test does
+/// not share the other tests' helpers).
+fn random_vec(rng: &mut SplitMix64, a: f64) -> DVec3 {
+    DVec3::new(rng.range(-a, a), rng.range(-a, a), rng.range(-a, a))
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -51,7 +39,7 @@ struct Path {
 
 fn cell(path: Path) -> Simulation {
     let l = N_SIDE as f64 * SPACING;
-    let mut rng = Rng(6);
+    let mut rng = SplitMix64::new(6);
     let mut p = Particles::new();
     let density = 6.0 / std::f64::consts::PI;
     // the fixed bottom layer first (lower ids: P in its contacts), dragged in x
@@ -69,10 +57,10 @@ fn cell(path: Path) -> Simulation {
                     (i as f64 + 0.5) * SPACING,
                     (j as f64 + 0.5) * SPACING,
                     1.06 * (layer + 1) as f64,
-                ) + rng.vec(0.02);
+                ) + random_vec(&mut rng, 0.02);
                 let k = p.add_sphere(x, rng.range(R_MIN, R_MAX), density, 0, Kind::Free);
-                p.vel[k] = rng.vec(0.5);
-                p.omega[k] = rng.vec(2.0);
+                p.vel[k] = random_vec(&mut rng, 0.5);
+                p.omega[k] = random_vec(&mut rng, 2.0);
             }
         }
     }

@@ -2,6 +2,8 @@
 //! seeded from a u64 through SplitMix64, exactly as `rand_xoshiro`'s
 //! `Xoshiro256PlusPlus::seed_from_u64` does, so the streams agree.
 
+use granum_rng::SplitMix64;
+
 /// xoshiro256++ with its whole state exposed for checkpoints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Xoshiro256pp {
@@ -11,16 +13,9 @@ pub struct Xoshiro256pp {
 impl Xoshiro256pp {
     /// Seeds the four words from SplitMix64 of `seed`.
     pub fn seed_from_u64(seed: u64) -> Self {
-        let mut z = seed;
-        let mut next = || {
-            z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut x = z;
-            x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            x ^ (x >> 31)
-        };
+        let mut z = SplitMix64::new(seed);
         Self {
-            s: [next(), next(), next(), next()],
+            s: [z.next_u64(), z.next_u64(), z.next_u64(), z.next_u64()],
         }
     }
 

@@ -1,23 +1,20 @@
 //! Steady-state detection on synthetic block series.
 
+use granum_rng::SplitMix64;
 use granum_study::analysis::steady::{
     detect_steady, BlockSeries, SteadyError, SteadyOptions, SteadyOutcome,
 };
 
 /// splitmix64 + Box–Muller: deterministic standard normal deviates.
-struct Normal(u64);
+struct Normal(SplitMix64);
 
 impl Normal {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    fn new(seed: u64) -> Self {
+        Self(SplitMix64::new(seed))
     }
     fn next(&mut self) -> f64 {
-        let (u, v) = (self.uniform(), self.uniform());
+        // the open-interval draw: u is never 0, so ln(u) is finite
+        let (u, v) = (self.0.next_f64_open(), self.0.next_f64_open());
         (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
     }
 }
@@ -30,7 +27,7 @@ fn series(
     f: impl Fn(f64) -> f64,
     sigma: f64,
 ) -> BlockSeries {
-    let mut r = Normal(seed);
+    let mut r = Normal::new(seed);
     let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
     let v = t.iter().map(|&t| f(t) + sigma * r.next()).collect();
     BlockSeries::new(name, t, v)

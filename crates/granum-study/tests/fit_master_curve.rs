@@ -1,25 +1,23 @@
 //! Master-curve fits: recovery of known parameters with and without noise, the log
 //! form, point selection from the table, and too-few-points errors.
 
+use granum_rng::SplitMix64;
 use granum_study::campaign::{NamedPoint, Plan, Preset, StudyRow};
 use granum_study::fit::{
     curve_points_from_rows, fit_log, fit_master_curve, fit_power_law, CurvePoint, FitError,
     FitOptions,
 };
 
-struct Normal(u64);
+/// SplitMix64 + Box–Muller: deterministic standard normal deviates.
+struct Normal(SplitMix64);
 
 impl Normal {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    fn new(seed: u64) -> Self {
+        Self(SplitMix64::new(seed))
     }
     fn next(&mut self) -> f64 {
-        let (u, v) = (self.uniform(), self.uniform());
+        // the open-interval draw: u is never 0, so ln(u) is finite
+        let (u, v) = (self.0.next_f64_open(), self.0.next_f64_open());
         (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
     }
 }
@@ -32,7 +30,7 @@ fn model(p: [f64; 4], x: f64) -> f64 {
 }
 
 fn points(n: usize, sigma: Option<f64>, seed: u64) -> Vec<CurvePoint> {
-    let mut r = Normal(seed);
+    let mut r = Normal::new(seed);
     (0..n)
         .map(|i| {
             let x = 2.0 + 6.0 * i as f64 / (n - 1) as f64;
@@ -187,7 +185,7 @@ fn x_error_bars_enter_through_the_effective_variance() {
 fn log_form_is_recovered() {
     // y = a + b ln(x - S0) with a = 0.05, b = 0.03, S0 = 1.2.
     let (a, b, s0) = (0.05, 0.03, 1.2);
-    let mut r = Normal(11);
+    let mut r = Normal::new(11);
     let mk = |sigma: f64, r: &mut Normal| -> Vec<CurvePoint> {
         (0..12)
             .map(|i| {

@@ -5,6 +5,7 @@
 //! interrupted. A smoke study killed mid-campaign resumes without losing or
 //! re-running a point and gives the same table.
 
+use granum_rng::SplitMix64;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -43,18 +44,6 @@ fn metric_bits(dir: &Path) -> Vec<u64> {
     v
 }
 
-/// Deterministic pseudo-random delays (SplitMix64).
-struct Mix(u64);
-impl Mix {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut x = self.0;
-        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((x ^ (x >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 #[test]
 fn cell_killed_20_times_ends_bit_identical() {
     let tmp = tempfile::tempdir().unwrap();
@@ -73,7 +62,8 @@ fn cell_killed_20_times_ends_bit_identical() {
     let t_ref = t0.elapsed().as_secs_f64();
 
     let dir = tmp.path().join("killed");
-    let mut rng = Mix(2026);
+    // deterministic pseudo-random delays
+    let mut rng = SplitMix64::new(2026);
     let mut kills = 0;
     let mut stages_hit = std::collections::BTreeSet::new();
     // one abort half-way through the 3rd checkpoint write of the first process
@@ -106,7 +96,7 @@ fn cell_killed_20_times_ends_bit_identical() {
             .unwrap();
         // spread over the whole run: each kill lands within 1/12 of the
         // uninterrupted run time after the restart
-        let delay = 0.03 + rng.next() * t_ref / 12.0;
+        let delay = 0.03 + rng.next_f64() * t_ref / 12.0;
         std::thread::sleep(Duration::from_secs_f64(delay));
         if child.try_wait().unwrap().is_some() {
             break; // finished before we could kill it

@@ -1,8 +1,8 @@
 //! Helpers shared by the integration tests: synthetic packings and contacts.
 #![allow(dead_code)]
 
-use granum_cg::bench::SplitMix64;
 use granum_cg::{CgContact, CgParticle, ContactKind};
+use granum_rng::SplitMix64;
 
 pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
@@ -41,7 +41,7 @@ pub fn random_packing(n: usize, lx: f64, ly: f64, lz: f64, seed: u64) -> Packing
     // in y, so that the y period fits), radii in [0.47, 0.53]: every particle
     // overlaps most of its six neighbours. At most `n` particles, filled
     // bottom-up.
-    let mut rng = SplitMix64(seed);
+    let mut rng = SplitMix64::new(seed);
     let a = 0.96;
     let ny = (ly / a).round().max(1.0) as usize;
     let ay = ly / ny as f64;

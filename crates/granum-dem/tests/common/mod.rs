@@ -92,33 +92,16 @@ pub fn rel(got: f64, want: f64) -> f64 {
 }
 
 /// SplitMix64: a tiny deterministic generator for test set-ups.
-pub struct Rng(u64);
+pub use granum_rng::SplitMix64 as Rng;
 
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
+/// Random vectors from the test generator.
+pub trait RandomVec {
+    /// A vector with components uniform in [−a, a), drawn x, y, z.
+    fn vec(&mut self, a: f64) -> DVec3;
+}
 
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Uniform in [a, b).
-    pub fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.uniform()
-    }
-
-    /// A vector with components uniform in [−a, a).
-    pub fn vec(&mut self, a: f64) -> DVec3 {
+impl RandomVec for Rng {
+    fn vec(&mut self, a: f64) -> DVec3 {
         DVec3::new(self.range(-a, a), self.range(-a, a), self.range(-a, a))
     }
 }
