@@ -57,41 +57,6 @@ fn bad(msg: impl Into<String>) -> NpzError {
 }
 
 // ---------------------------------------------------------------------------
-// CRC-32
-// ---------------------------------------------------------------------------
-
-const fn crc_table() -> [u32; 256] {
-    let mut t = [0u32; 256];
-    let mut i = 0;
-    while i < 256 {
-        let mut c = i as u32;
-        let mut k = 0;
-        while k < 8 {
-            c = if c & 1 != 0 {
-                0xEDB8_8320 ^ (c >> 1)
-            } else {
-                c >> 1
-            };
-            k += 1;
-        }
-        t[i] = c;
-        i += 1;
-    }
-    t
-}
-
-static CRC_TABLE: [u32; 256] = crc_table();
-
-/// CRC-32 (IEEE 802.3, as zip, gzip and PNG use it).
-pub fn crc32(bytes: &[u8]) -> u32 {
-    let mut c = 0xFFFF_FFFFu32;
-    for &b in bytes {
-        c = CRC_TABLE[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
-    }
-    c ^ 0xFFFF_FFFF
-}
-
-// ---------------------------------------------------------------------------
 // NPY
 // ---------------------------------------------------------------------------
 
@@ -290,7 +255,7 @@ impl ZipBuilder {
         if self.count >= u16::MAX as usize {
             return Err(NpzError::Invalid("too many zip entries".into()));
         }
-        let crc = crc32(data);
+        let crc = crc32fast::hash(data);
         let offset = self.out.len() as u32;
         let size = data.len() as u32;
         let nm = name.as_bytes();
@@ -402,7 +367,7 @@ pub fn zip_entries(b: &[u8]) -> Result<Vec<(String, &[u8])>, NpzError> {
         let data = b
             .get(start..start + csize)
             .ok_or_else(|| bad(format!("truncated data of {name}")))?;
-        if crc32(data) != crc {
+        if crc32fast::hash(data) != crc {
             return Err(bad(format!("CRC mismatch in {name}")));
         }
         out.push((name, data));
@@ -577,11 +542,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn crc32_known_values() {
-        assert_eq!(crc32(b""), 0);
-        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+    fn crc32_is_the_zip_crc() {
+        // IEEE 802.3 CRC-32, as zip, gzip and PNG use it: the check values
+        assert_eq!(crc32fast::hash(b""), 0);
+        assert_eq!(crc32fast::hash(b"123456789"), 0xCBF4_3926);
         assert_eq!(
-            crc32(b"The quick brown fox jumps over the lazy dog"),
+            crc32fast::hash(b"The quick brown fox jumps over the lazy dog"),
             0x414F_A339
         );
     }
@@ -624,7 +590,7 @@ mod tests {
         assert_eq!(&b[..4], &[0x50, 0x4b, 0x03, 0x04]);
         assert_eq!(
             u32::from_le_bytes(b[14..18].try_into().unwrap()),
-            crc32(b"hello")
+            0x3610_A686 // CRC-32 of "hello"
         );
         assert_eq!(&b[30..35], b"a.npy");
         assert_eq!(&b[35..40], b"hello");
