@@ -162,35 +162,49 @@ fn allowed_names(msg: &str) -> Vec<String> {
 fn closest(word: &str, candidates: &[String]) -> Option<String> {
     candidates
         .iter()
-        .map(|c| (levenshtein(word, c), c))
+        .map(|c| (distance(word, c), c))
         .filter(|(d, c)| *d <= 2.max(c.len() / 4))
         .min_by_key(|(d, _)| *d)
         .map(|(_, c)| c.clone())
 }
 
-fn levenshtein(a: &str, b: &str) -> usize {
-    let a: Vec<char> = a.chars().take(64).collect();
-    let b: Vec<char> = b.chars().take(64).collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.iter().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let sub = prev[j] + usize::from(ca != cb);
-            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
+/// The first `n` characters of `s` (all of it when shorter).
+fn prefix(s: &str, n: usize) -> &str {
+    s.char_indices().nth(n).map_or(s, |(i, _)| &s[..i])
+}
+
+/// Levenshtein distance in characters between the first 64 characters of
+/// each, so that a long mistyped key costs at most 64 × 64 steps.
+fn distance(a: &str, b: &str) -> usize {
+    strsim::levenshtein(prefix(a, 64), prefix(b, 64))
 }
 
 #[cfg(test)]
 mod tests {
-    use super::levenshtein;
+    use super::{closest, distance};
 
     #[test]
-    fn levenshtein_basics() {
-        assert_eq!(levenshtein("kn", "k_n"), 1);
-        assert_eq!(levenshtein("", "abc"), 3);
-        assert_eq!(levenshtein("same", "same"), 0);
+    fn distance_basics() {
+        assert_eq!(distance("kn", "k_n"), 1);
+        assert_eq!(distance("", "abc"), 3);
+        assert_eq!(distance("same", "same"), 0);
+        // characters, not bytes
+        assert_eq!(distance("ü", "u"), 1);
+    }
+
+    #[test]
+    fn distance_looks_at_the_first_64_characters() {
+        let a = format!("{}{}", "é".repeat(64), "x".repeat(30));
+        let b = "é".repeat(64);
+        assert_eq!(distance(&a, &b), 0);
+        assert_eq!(distance(&a[..2 * 63], &b), 1);
+    }
+
+    #[test]
+    fn closest_takes_the_nearest_within_reach() {
+        let names: Vec<String> = ["k_n", "k_t", "gamma_n"].map(String::from).into();
+        assert_eq!(closest("kn", &names).as_deref(), Some("k_n"));
+        assert_eq!(closest("gama_n", &names).as_deref(), Some("gamma_n"));
+        assert_eq!(closest("friction", &names), None);
     }
 }
