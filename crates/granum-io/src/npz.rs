@@ -1,4 +1,4 @@
-//! NumPy `.npz` archives (write and read) and CSV profiles.
+//! NumPy `.npz` archives (write and read).
 //!
 //! **NPZ.** A zip archive of `.npy` files, as `numpy.savez` writes it: every
 //! entry is *stored* (no compression), named `<array>.npy`, and holds an NPY
@@ -24,16 +24,10 @@
 //! little-endian `f8`, `f4`, `i8`, `i4`, `u1` (converted to f64), and `<U`/`|u1`
 //! strings for `metadata`. Compressed entries (`savez_compressed`) are refused
 //! with an error.
-//!
-//! **CSV.** [`write_csv`] writes one-dimensional profiles as columns: optional
-//! `# comment` lines, a header of column names, then one row per index, every
-//! number in Rust's shortest round-trip form (`NaN`, `inf` for non-finite).
 
-use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
 
-/// Errors of the NPZ and CSV functions.
+/// Errors of the NPZ functions.
 #[derive(Debug, thiserror::Error)]
 pub enum NpzError {
     /// Reading or writing the file failed.
@@ -411,26 +405,6 @@ pub fn npz_bytes(arrays: &[NpyArray], metadata_json: Option<&str>) -> Result<Vec
     Ok(z.finish())
 }
 
-/// Write an `.npz` archive (see the module docs).
-pub fn write_npz(
-    path: &Path,
-    arrays: &[NpyArray],
-    metadata_json: Option<&str>,
-) -> Result<(), NpzError> {
-    let bytes = npz_bytes(arrays, metadata_json)?;
-    write_file(path, &bytes)
-}
-
-fn write_file(path: &Path, bytes: &[u8]) -> Result<(), NpzError> {
-    let io = |source| NpzError::Io {
-        path: path.display().to_string(),
-        source,
-    };
-    let mut f = std::fs::File::create(path).map_err(io)?;
-    f.write_all(bytes).map_err(io)?;
-    f.flush().map_err(io)
-}
-
 /// One array read from an archive.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NpzArray {
@@ -485,56 +459,6 @@ pub fn read_npz(path: &Path) -> Result<NpzFile, NpzError> {
         source,
     })?;
     parse_npz(&bytes)
-}
-
-// ---------------------------------------------------------------------------
-// CSV
-// ---------------------------------------------------------------------------
-
-/// CSV text of equally long columns, preceded by `# ` comment lines.
-pub fn csv_string(columns: &[(&str, &[f64])], comments: &[&str]) -> Result<String, NpzError> {
-    let n = columns.first().map_or(0, |c| c.1.len());
-    for (name, c) in columns {
-        if c.len() != n {
-            return Err(NpzError::Invalid(format!(
-                "column {name} has {} rows, expected {n}",
-                c.len()
-            )));
-        }
-        if name.is_empty() || name.contains([',', '"', '\n', '\r']) {
-            return Err(NpzError::Invalid(format!(
-                "column name {name:?} is not a plain CSV field"
-            )));
-        }
-    }
-    let mut s = String::new();
-    for c in comments {
-        for line in c.lines() {
-            let _ = writeln!(s, "# {line}");
-        }
-    }
-    let header: Vec<&str> = columns.iter().map(|c| c.0).collect();
-    let _ = writeln!(s, "{}", header.join(","));
-    for i in 0..n {
-        for (k, (_, c)) in columns.iter().enumerate() {
-            if k > 0 {
-                s.push(',');
-            }
-            let _ = write!(s, "{}", c[i]);
-        }
-        s.push('\n');
-    }
-    Ok(s)
-}
-
-/// Write a CSV of one-dimensional profiles (see [`csv_string`]).
-pub fn write_csv(
-    path: &Path,
-    columns: &[(&str, &[f64])],
-    comments: &[&str],
-) -> Result<(), NpzError> {
-    let s = csv_string(columns, comments)?;
-    write_file(path, s.as_bytes())
 }
 
 #[cfg(test)]
@@ -673,7 +597,7 @@ mod tests {
             },
         ];
         let meta = r#"{"kernel": "gaussian", "n_samples": 301}"#;
-        write_npz(&path, &arrays, Some(meta)).unwrap();
+        std::fs::write(&path, npz_bytes(&arrays, Some(meta)).unwrap()).unwrap();
         let r = read_npz(&path).unwrap();
         assert_eq!(r.get("velocity").unwrap().data, v);
         assert_eq!(r.metadata.as_deref(), Some(meta));
@@ -718,24 +642,5 @@ mod tests {
         assert_eq!(r.get("a").unwrap().shape, vec![2, 3]);
         assert_eq!(r.get("a").unwrap().data, vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
         assert_eq!(r.get("b").unwrap().data, vec![1.0, 2.0]);
-    }
-
-    #[test]
-    fn csv_profiles() {
-        let s = csv_string(
-            &[("x", &[-0.3, 0.3]), ("R", &[0.01, f64::NAN])],
-            &["max sqrt(K2)/p", "window 1000 4000"],
-        )
-        .unwrap();
-        assert_eq!(
-            s,
-            "# max sqrt(K2)/p\n# window 1000 4000\nx,R\n-0.3,0.01\n0.3,NaN\n"
-        );
-        assert!(csv_string(&[("a", &[1.0]), ("b", &[1.0, 2.0])], &[]).is_err());
-        assert!(csv_string(&[("a,b", &[1.0])], &[]).is_err());
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("profiles.csv");
-        write_csv(&p, &[("z", &[0.1, 0.2])], &[]).unwrap();
-        assert_eq!(std::fs::read_to_string(&p).unwrap(), "z\n0.1\n0.2\n");
     }
 }

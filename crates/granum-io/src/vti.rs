@@ -24,19 +24,10 @@
 //! 3 × 3) for ParaView; the first of each kind is marked as the active one.
 
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// Errors of the VTI writer.
 #[derive(Debug, thiserror::Error)]
 pub enum VtiError {
-    /// Writing the file failed.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
     /// The inputs are inconsistent.
     #[error("invalid input: {0}")]
     Invalid(String),
@@ -213,20 +204,6 @@ pub fn vti_bytes(
     Ok(out)
 }
 
-/// Write a `.vti` file (see the module docs).
-pub fn write_vti(
-    path: &Path,
-    grid: &ImageGrid,
-    arrays: &[VtiArray],
-    format: VtiFormat,
-) -> Result<(), VtiError> {
-    let b = vti_bytes(grid, arrays, format)?;
-    std::fs::write(path, b).map_err(|source| VtiError::Io {
-        path: path.display().to_string(),
-        source,
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -364,7 +341,7 @@ mod tests {
                 data: &v,
             },
         ];
-        write_vti(&p, &g, &arrays, VtiFormat::Ascii).unwrap();
+        std::fs::write(&p, vti_bytes(&g, &arrays, VtiFormat::Ascii).unwrap()).unwrap();
         let ok = std::process::Command::new("python3")
             .args(["-c", "import sys, xml.etree.ElementTree as E; r = E.parse(sys.argv[1]).getroot(); \
                  a = r.findall('.//DataArray'); assert len(a) == 2 and a[0].get('Name') == 'a<b & \"c\"'"])
