@@ -22,38 +22,40 @@ use crate::sample::Snapshot;
 use crate::sums::{CoarseGrainer, RawSums, NRAW};
 use crate::CgError;
 
-/// The default number of blocks.
+/// The default number of blocks n_b the averaging window is cut into (the
+/// block standard errors need n_b ≥ 2; 8 gives usable error bars).
 pub const DEFAULT_BLOCKS: usize = 8;
 
 /// Kernel description carried with accumulated data.
 #[derive(Clone, Debug, PartialEq)]
 pub struct KernelInfo {
-    /// Kernel name.
+    /// Kernel name as in metadata (`gaussian`, `lucy`).
     pub name: String,
-    /// Width parameter.
+    /// Width parameter in d (Gaussian: the standard deviation w of each
+    /// Cartesian component; compact kernels: their radius).
     pub width: f64,
-    /// Cut-off radius.
+    /// Cut-off radius c in d (φ = 0 beyond it; inclusive).
     pub cutoff: f64,
 }
 
 /// The complete, plain-data state of a [`TimeAverager`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct AveragerState {
-    /// Grid description.
+    /// The grid the sums live on.
     pub grid: GridSpec,
-    /// Kernel description.
+    /// The kernel the sums were made with.
     pub kernel: KernelInfo,
-    /// Window start.
+    /// Window start t0 in (d/g)^(1/2) (samples with t ≥ t0 count).
     pub t0: f64,
-    /// Window end.
+    /// Window end t1 in (d/g)^(1/2) (samples with t ≤ t1 count).
     pub t1: f64,
     /// Number of blocks n_b.
     pub n_blocks: usize,
-    /// Samples per block.
+    /// Number of samples accumulated in each block, in block order.
     pub counts: Vec<u64>,
-    /// Earliest sample time per block (+∞ if empty).
+    /// Earliest sample time per block in (d/g)^(1/2) (+∞ if empty).
     pub t_first: Vec<f64>,
-    /// Latest sample time per block (−∞ if empty).
+    /// Latest sample time per block in (d/g)^(1/2) (−∞ if empty).
     pub t_last: Vec<f64>,
     /// Σ raw sums per block: `n_blocks × n_points × NRAW`, block-major, then as
     /// [`RawSums::data`].
@@ -115,23 +117,23 @@ impl TimeAverager {
         })
     }
 
-    /// The grid.
+    /// The grid the sums live on.
     pub fn grid(&self) -> &Grid {
         &self.grid
     }
-    /// The kernel description.
+    /// The kernel the sums are made with.
     pub fn kernel(&self) -> &KernelInfo {
         &self.st.kernel
     }
-    /// The window `(t0, t1)`.
+    /// The averaging window `(t0, t1)` in (d/g)^(1/2), both ends inclusive.
     pub fn window(&self) -> (f64, f64) {
         (self.st.t0, self.st.t1)
     }
-    /// Number of blocks.
+    /// Number of time blocks n_b the window is cut into.
     pub fn n_blocks(&self) -> usize {
         self.st.n_blocks
     }
-    /// Samples per block.
+    /// Number of samples accumulated in each block, in block order.
     pub fn block_counts(&self) -> &[u64] {
         &self.st.counts
     }

@@ -98,9 +98,9 @@ coords!(
 /// along averaged directions it is the extent the sums are divided by.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Domain {
-    /// Lower corner.
+    /// Lower corner (x, y, z) in d.
     pub lo: [f64; 3],
-    /// Upper corner.
+    /// Upper corner (x, y, z) in d.
     pub hi: [f64; 3],
 }
 
@@ -111,7 +111,7 @@ impl Domain {
         hi: [15.0, 20.0, 30.0],
     };
 
-    /// Volume of the box.
+    /// Volume of the box in d³.
     pub fn volume(&self) -> f64 {
         (0..3).map(|k| self.hi[k] - self.lo[k]).product()
     }

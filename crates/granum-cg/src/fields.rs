@@ -57,7 +57,7 @@ use crate::sums::{raw, RawSums};
 /// One derived field on the grid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Field {
-    /// Name (also the npz entry name).
+    /// Name, as in the module table (also the npz entry name).
     pub name: &'static str,
     /// Unit in the simulation's units (d, m, g).
     pub unit: &'static str,
@@ -99,40 +99,43 @@ impl Field {
 /// A grid axis.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Axis {
-    /// "x", "y" or "z".
+    /// The axis: "x", "y" or "z".
     pub name: &'static str,
-    /// Cell-midpoint coordinates.
+    /// Cell-midpoint coordinates along the axis, increasing, in d.
     pub values: Vec<f64>,
 }
 
 /// Metadata of a set of fields.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldsMeta {
-    /// Kernel name.
+    /// Kernel name (`gaussian`, `lucy`).
     pub kernel: String,
-    /// Kernel width parameter (Gaussian: standard deviation).
+    /// Kernel width parameter in d (Gaussian: the standard deviation w of
+    /// each Cartesian component; compact kernels: their radius).
     pub width: f64,
-    /// Kernel cut-off radius.
+    /// Kernel cut-off radius c in d.
     pub cutoff: f64,
-    /// Coordinate system.
+    /// Coordinate system name (`XZ` for the study, `Z`, `X`, `XYZ`, `O`).
     pub coordinates: String,
-    /// Averaging window [t0, t1].
+    /// Averaging window [t0, t1] in (d/g)^(1/2), both ends inclusive.
     pub window: [f64; 2],
-    /// Number of samples averaged.
+    /// Number of samples (sampled time steps) averaged.
     pub n_samples: u64,
-    /// Number of blocks.
+    /// Number of time blocks the window is cut into.
     pub n_blocks: usize,
     /// Number of non-empty blocks (used for the standard errors).
     pub n_blocks_used: usize,
-    /// Samples per block.
+    /// Number of samples in each block, in block order.
     pub block_samples: Vec<u64>,
-    /// Time of the first sample.
+    /// Time of the first sample averaged, in (d/g)^(1/2).
     pub first_sample_time: f64,
-    /// Time of the last sample.
+    /// Time of the last sample averaged, in (d/g)^(1/2).
     pub last_sample_time: f64,
-    /// Extent of the averaged directions every sum was divided by.
+    /// Extent of the averaged directions every sum was divided by: L_y in d
+    /// for XZ, the box volume in d³ for O, 1 for XYZ.
     pub divisor: f64,
-    /// Domain (grid extent along resolved axes).
+    /// Domain in d (grid extent along resolved axes, averaged extent along
+    /// the others).
     pub domain: Domain,
 }
 
@@ -215,20 +218,22 @@ impl FieldsMeta {
 pub struct FieldArray<'a> {
     /// Entry name (`<field>` or `<field>_se`, or an axis name).
     pub name: String,
-    /// Shape.
+    /// Shape, C order: the grid shape followed by the component shape (the
+    /// point count for an axis).
     pub shape: Vec<usize>,
-    /// Values.
+    /// Values in C order over `shape`.
     pub data: &'a [f64],
-    /// Unit.
+    /// Unit in the simulation's units (d, m, g), as [`Field::unit`]; `d` for an
+    /// axis.
     pub unit: &'static str,
 }
 
 /// Time-averaged derived fields with standard errors on a grid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fields {
-    /// Metadata.
+    /// Kernel, window, blocks and domain the fields were made with.
     pub meta: FieldsMeta,
-    /// The grid.
+    /// The grid the fields are given on.
     pub grid: Grid,
     /// The resolved axes with their coordinates.
     pub axes: Vec<Axis>,

@@ -14,7 +14,7 @@ use crate::coords::{Coordinates, Domain, XZ};
 use crate::special::{ceil_fast, floor_fast};
 use crate::CgError;
 
-/// Axis names, in index order.
+/// Axis names, in index order (0 = x, 1 = y, 2 = z).
 pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
 
 /// A regular midpoint grid over the resolved directions of a domain.
@@ -31,11 +31,12 @@ pub struct Grid {
 /// Plain-data description of a [`Grid`] (for checkpoints and metadata).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GridSpec {
-    /// Name of the coordinate system.
+    /// Name of the coordinate system (`XZ`, `Z`, `X`, `XYZ`, `O`).
     pub coordinates: String,
-    /// Resolved-direction mask.
+    /// Which of (x, y, z) are resolved (true) rather than averaged over.
     pub resolved: [bool; 3],
-    /// Domain.
+    /// The box in d: the grid's extent along resolved axes, the averaged
+    /// extent along the others.
     pub domain: Domain,
     /// Points per axis (1 along averaged axes).
     pub n: [usize; 3],
@@ -111,15 +112,16 @@ impl Grid {
         }
     }
 
-    /// Name of the coordinate system.
+    /// Name of the coordinate system (`XZ`, `Z`, `X`, `XYZ`, `O`).
     pub fn coordinates(&self) -> &str {
         &self.coordinates
     }
-    /// Resolved-direction mask.
+    /// Which of (x, y, z) are resolved (true) rather than averaged over.
     pub fn resolved(&self) -> [bool; 3] {
         self.resolved
     }
-    /// The domain.
+    /// The box in d: the grid's extent along resolved axes, the averaged
+    /// extent along the others.
     pub fn domain(&self) -> Domain {
         self.domain
     }
@@ -127,7 +129,7 @@ impl Grid {
     pub fn n(&self) -> [usize; 3] {
         self.n
     }
-    /// Spacing per axis (0 along averaged axes).
+    /// Spacing per axis in d (0 along averaged axes).
     pub fn spacing(&self) -> [f64; 3] {
         self.h
     }

@@ -45,6 +45,8 @@
 //! }
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod average;
 pub mod bench;
 pub mod coords;

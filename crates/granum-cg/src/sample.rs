@@ -26,15 +26,15 @@ pub enum ContactKind {
 /// One free particle at one sampled instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CgParticle {
-    /// Centre position x_α.
+    /// Centre position x_α, in d.
     pub pos: [f64; 3],
-    /// Translational velocity v_α.
+    /// Translational velocity v_α, in (g d)^(1/2).
     pub vel: [f64; 3],
-    /// Mass m_α.
+    /// Mass m_α, in m (8 r³ for the study's particle density 6/π).
     pub mass: f64,
     /// Total contact torque τ_α on the particle this step (Σ over its
-    /// contacts of ±T + lever arm × force, docs/physics.md §1.7); used only by the
-    /// angular-momentum check (docs/physics.md T13(b)).
+    /// contacts of ±T + lever arm × force, docs/physics.md §1.7), in m g d; used
+    /// only by the angular-momentum check (docs/physics.md T13(b)).
     pub torque: [f64; 3],
 }
 
@@ -42,21 +42,25 @@ pub struct CgParticle {
 /// docs/physics.md §4.3.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CgContact {
-    /// Force on P, F = F_n + F_s (rolling and torsion couples excluded).
+    /// Force on P, F = F_n + F_s, in m g (rolling and torsion couples
+    /// excluded). The normal part of a repulsive contact points along `normal`,
+    /// from I to P.
     pub force_on_p: [f64; 3],
-    /// Rolling + torsion couple T acting on P.
+    /// Rolling + torsion couple T acting on P, in m g d (−T acts on I).
     pub couple_on_p: [f64; 3],
-    /// Centre of P.
+    /// Centre x_P of P, in d.
     pub x_p: [f64; 3],
     /// Segment vector β = B − A, periodic-safe: x_P − x_I = n r_PI for
     /// [`ContactKind::IToP`], x_P − c for [`ContactKind::ContactToP`]. The
-    /// segment is always [x_P − β, x_P].
+    /// segment is always [x_P − β, x_P]. In d.
     pub branch: [f64; 3],
-    /// Contact point c.
+    /// Contact point c, in d (granum's engine puts it in the middle of the
+    /// overlap lens, c = x_P − (R_P − δ/2) n, docs/physics.md §1.1).
     pub contact_point: [f64; 3],
     /// Unit contact normal in 3-D, pointing from I to P.
     pub normal: [f64; 3],
-    /// Integral type.
+    /// Integral type: which segment carries the contact's stress
+    /// (docs/physics.md §4.3).
     pub kind: ContactKind,
 }
 
@@ -75,10 +79,11 @@ impl CgContact {
 /// A zero-copy view of one sampled instant.
 #[derive(Clone, Copy, Debug)]
 pub struct Snapshot<'a> {
-    /// Simulation time of the sample (decides the averaging window and block).
+    /// Simulation time of the sample, in (d/g)^(1/2) (decides the averaging
+    /// window and block).
     pub time: f64,
-    /// Free particles.
+    /// Free particles only (fixed wall particles are never passed).
     pub particles: &'a [CgParticle],
-    /// Contacts, each once.
+    /// Every physical contact once, oriented with P as in docs/physics.md §4.3.
     pub contacts: &'a [CgContact],
 }

@@ -43,23 +43,29 @@ pub const NRAW: usize = NP + NC;
 
 /// Offsets into the per-point raw block.
 pub mod raw {
-    /// ρ
+    /// Mass density ρ = Σ m_α φ_α (m d⁻³).
     pub const RHO: usize = 0;
-    /// j_x, j_y, j_z
+    /// Momentum density j = Σ m_α v_α φ_α: j_x, j_y, j_z (m d⁻³ (g d)^(1/2)).
     pub const J: usize = 1;
-    /// M_xx, M_xy, M_xz, M_yy, M_yz, M_zz
+    /// Momentum flux M = Σ m_α v_α ⊗ v_α φ_α, upper triangle: M_xx, M_xy,
+    /// M_xz, M_yy, M_yz, M_zz (m g d⁻²).
     pub const M: usize = 4;
-    /// ∂_x ρ, ∂_y ρ, ∂_z ρ
+    /// Density gradient from the analytic ∇φ: ∂_x ρ, ∂_y ρ, ∂_z ρ (m d⁻⁴).
     pub const GRAD_RHO: usize = 10;
-    /// ∂_k j_i at GRAD_J + 3 i + k
+    /// Momentum-density gradient ∂_k j_i at GRAD_J + 3 i + k
+    /// (m d⁻⁴ (g d)^(1/2)).
     pub const GRAD_J: usize = 13;
-    /// Σ τ φ (x, y, z)
+    /// Torque density Σ_α τ_α φ_α of the free particles' contact torques
+    /// (x, y, z; m g d⁻²).
     pub const TORQUE: usize = 22;
-    /// σ^c_ij at SIGMA_C + 3 i + j
+    /// Contact stress σ^c_ij = Σ F_i β_j ψ at SIGMA_C + 3 i + j: first index
+    /// force, second branch, compression positive (m g d⁻²).
     pub const SIGMA_C: usize = 25;
-    /// boundary force density (x, y, z)
+    /// Boundary force density b = Σ_boundary F φ(r; c), F the force on the
+    /// free particle (x, y, z; m g d⁻³).
     pub const B: usize = 34;
-    /// boundary couple density (x, y, z)
+    /// Boundary couple density m^b = Σ_boundary T φ(r; c), T the couple on
+    /// the free particle (x, y, z; m g d⁻²).
     pub const BC: usize = 37;
 }
 
@@ -71,9 +77,11 @@ pub const RAW_NAMES: [&str; NRAW] = [
     "sc_yy", "sc_yz", "sc_zx", "sc_zy", "sc_zz", "b_x", "b_y", "b_z", "bc_x", "bc_y", "bc_z",
 ];
 
-/// Particles per deterministic chunk.
+/// Particles per deterministic chunk of the parallel sums (fixed, so the
+/// result does not depend on the thread count).
 pub const PARTICLE_CHUNK: usize = 2048;
-/// Contacts per deterministic chunk.
+/// Contacts per deterministic chunk of the parallel sums (fixed, so the
+/// result does not depend on the thread count).
 pub const CONTACT_CHUNK: usize = 4096;
 /// Upper bound on the scratch memory of the chunk buffers (bytes).
 const CHUNK_MEMORY: usize = 256 << 20;

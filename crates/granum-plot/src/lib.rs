@@ -38,6 +38,8 @@
 //! assert!(written.iter().any(|p| p.ends_with("report.html")));
 //! ```
 
+#![warn(missing_docs)]
+
 mod contour;
 mod encode;
 mod figures;
@@ -132,13 +134,14 @@ pub struct Profile {
 /// and 6 (NaN: not available).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AltMeasures {
-    /// S/d of the centre-aligned average of the blocks.
+    /// Band width S/d of the centre-aligned average: each block shifted in x
+    /// so that its band centre sits on the mean centre (width without wander).
     pub s_aligned: f64,
-    /// Mean of the blocks' own S/d.
+    /// Mean over the window's blocks of each block's own S/d.
     pub s_blocks_mean: f64,
-    /// Peak √K2/p of the centre-aligned average.
+    /// Interior peak of √K2/p (dimensionless) of the centre-aligned average.
     pub peak_aligned: f64,
-    /// Mean of the blocks' own peaks.
+    /// Mean over the window's blocks of each block's own √K2/p peak.
     pub peak_blocks_mean: f64,
 }
 
@@ -158,13 +161,15 @@ impl Default for AltMeasures {
 pub struct BandSeries {
     /// Run name; its first letter picks the colour.
     pub name: String,
-    /// Block mid-times.
+    /// Block mid-times in sqrt(d/g).
     pub t: Vec<f64>,
-    /// Band centre per block (NaN: no band).
+    /// Band centre x per block in d: the mean over the window rows of
+    /// (x_L + x_R)/2 (NaN: no band).
     pub centre: Vec<f64>,
-    /// Band width S/d per block.
+    /// Band width S/d per block (NaN: no band).
     pub width: Vec<f64>,
-    /// Start of the averaging window.
+    /// Start of the averaging window in sqrt(d/g) (the first block inside it;
+    /// NaN when none is).
     pub window_start: f64,
 }
 
@@ -194,21 +199,27 @@ pub struct StudyPoint {
     pub campaign: char,
     /// The campaign's varied resistance (mu_s for A, mu_r for B, D, F, mu_t for C, E).
     pub value: f64,
-    /// Sliding friction coefficient.
+    /// Sliding friction coefficient μ_s (Coulomb limit of the sliding spring,
+    /// dimensionless).
     pub mu_s: f64,
-    /// Rolling resistance coefficient.
+    /// Rolling resistance coefficient μ_r (Coulomb limit of the rolling spring,
+    /// dimensionless).
     pub mu_r: f64,
-    /// Torsion resistance coefficient.
+    /// Torsion resistance coefficient μ_t (Coulomb limit of the torsion spring,
+    /// dimensionless).
     pub mu_t: f64,
-    /// Shear band width S/d.
+    /// Shear band width S/d: the mean over the window rows of the width of the
+    /// region where the normalised strain rate exceeds 0.6.
     pub s_over_d: f64,
-    /// Standard error of S/d.
+    /// One standard error of S/d (block standard error).
     pub s_err: f64,
-    /// max over x of sqrt(K2)/p.
+    /// Maximum over the interior x of the skew-stress profile sqrt(K2)/p
+    /// (dimensionless).
     pub max_k2p: f64,
-    /// Standard error of max sqrt(K2)/p.
+    /// One standard error of max sqrt(K2)/p (block standard error).
     pub max_k2p_err: f64,
-    /// Pressure p in m g / d^2 (window average).
+    /// Pressure p = tr(σ)/3 of the total stress in m g / d^2, compression
+    /// positive (window average).
     pub p: f64,
     /// Time at which the run was declared steady, in sqrt(d/g).
     pub steady_time: f64,
@@ -222,13 +233,13 @@ pub struct StudyPoint {
 /// Fit of max sqrt(K2)/p = alpha (S/d - S0/d)^beta + zeta (docs/physics.md §4.5 item 8).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MasterFit {
-    /// alpha.
+    /// α, the amplitude of the power law (dimensionless, as max sqrt(K2)/p).
     pub alpha: f64,
-    /// beta.
+    /// β, the exponent of S/d − S0/d.
     pub beta: f64,
-    /// zeta.
+    /// ζ, the offset: max sqrt(K2)/p as S/d approaches S0/d.
     pub zeta: f64,
-    /// S0/d.
+    /// S0/d, the band width at which the power law starts.
     pub s0: f64,
     /// Standard error of alpha.
     pub alpha_err: f64,
@@ -238,7 +249,7 @@ pub struct MasterFit {
     pub zeta_err: f64,
     /// Standard error of S0/d.
     pub s0_err: f64,
-    /// Root-mean-square residual.
+    /// Root-mean-square residual in max sqrt(K2)/p.
     pub rms: f64,
     /// Number of points fitted.
     pub n_points: usize,
@@ -261,11 +272,11 @@ impl MasterFit {
 /// The reduced logarithmic form max sqrt(K2)/p = a + b ln(S/d - S0/d).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LogFit {
-    /// a.
+    /// a, the value at S/d − S0/d = 1 (dimensionless, as max sqrt(K2)/p).
     pub a: f64,
-    /// b.
+    /// b, the slope against ln(S/d − S0/d) (αβ of the master curve).
     pub b: f64,
-    /// S0/d.
+    /// S0/d, as in the master curve.
     pub s0: f64,
     /// Standard error of a.
     pub a_err: f64,
@@ -273,7 +284,7 @@ pub struct LogFit {
     pub b_err: f64,
     /// Standard error of S0/d (0 or NaN when S0 was held fixed).
     pub s0_err: f64,
-    /// Root-mean-square residual.
+    /// Root-mean-square residual in max sqrt(K2)/p.
     pub rms: f64,
 }
 
