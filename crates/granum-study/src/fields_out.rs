@@ -3,8 +3,62 @@
 //! (ParaView image data) and `profiles.csv` (z-averaged profiles across x).
 
 use crate::rundir::RunDir;
-use granum_cg::Fields;
+use granum_cg::{Fields, FieldsMeta};
+use serde::Serialize;
 use std::path::Path;
+
+/// The metadata of a set of fields as written into `fields.npz` (entry
+/// `metadata.json`) and handed to Python.
+#[derive(Serialize)]
+struct MetaJson<'a> {
+    kernel: &'a str,
+    width: f64,
+    cutoff: f64,
+    coordinates: &'a str,
+    window: [f64; 2],
+    n_samples: u64,
+    n_blocks: usize,
+    n_blocks_used: usize,
+    block_samples: &'a [u64],
+    first_sample_time: f64,
+    last_sample_time: f64,
+    divisor: f64,
+    domain_lo: [f64; 3],
+    domain_hi: [f64; 3],
+    units: &'static str,
+    granum_version: &'static str,
+    #[serde(flatten)]
+    extra: serde_json::Map<String, serde_json::Value>,
+}
+
+/// The fields' metadata as a JSON object, with granum's version and the
+/// `extra` entries (e.g. the scenario name or the input files); non-finite
+/// numbers are written as null.
+pub fn meta_json(meta: &FieldsMeta, extra: &[(&str, serde_json::Value)]) -> String {
+    let m = MetaJson {
+        kernel: &meta.kernel,
+        width: meta.width,
+        cutoff: meta.cutoff,
+        coordinates: &meta.coordinates,
+        window: meta.window,
+        n_samples: meta.n_samples,
+        n_blocks: meta.n_blocks,
+        n_blocks_used: meta.n_blocks_used,
+        block_samples: &meta.block_samples,
+        first_sample_time: meta.first_sample_time,
+        last_sample_time: meta.last_sample_time,
+        divisor: meta.divisor,
+        domain_lo: meta.domain.lo,
+        domain_hi: meta.domain.hi,
+        units: "length d, mass m, time sqrt(d/g)",
+        granum_version: env!("CARGO_PKG_VERSION"),
+        extra: extra
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect(),
+    };
+    serde_json::to_string(&m).expect("metadata of numbers and strings serialises")
+}
 
 /// Why the fields could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -129,4 +183,40 @@ pub fn write_profiles_csv(
     }
     let text = w.into_inner().expect(to_mem);
     granum_io::container::write_file_atomic(path, |w| w.write_all(&text))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use granum_cg::Domain;
+
+    #[test]
+    fn metadata_is_valid_json_with_names_escaped_and_non_finite_as_null() {
+        let meta = FieldsMeta {
+            kernel: "gaussian".into(),
+            width: 0.5,
+            cutoff: 1.5,
+            coordinates: "XZ".into(),
+            window: [1000.0, f64::NAN],
+            n_samples: 12,
+            n_blocks: 3,
+            n_blocks_used: 3,
+            block_samples: vec![4, 4, 4],
+            first_sample_time: 1000.0,
+            last_sample_time: 0.1 + 0.2,
+            divisor: 20.0,
+            domain: Domain {
+                lo: [-15.0, 0.0, 0.0],
+                hi: [15.0, 20.0, 30.0],
+            },
+        };
+        let text = meta_json(&meta, &[("scenario", "a \"quoted\" name\n".into())]);
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(v["scenario"], "a \"quoted\" name\n");
+        assert!(v["window"][1].is_null());
+        assert_eq!(v["last_sample_time"].as_f64().unwrap(), 0.1 + 0.2);
+        assert_eq!(v["block_samples"], serde_json::json!([4, 4, 4]));
+        assert_eq!(v["domain_hi"][2], 30.0);
+        assert_eq!(v["granum_version"], env!("CARGO_PKG_VERSION"));
+    }
 }

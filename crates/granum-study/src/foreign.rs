@@ -205,17 +205,7 @@ pub fn write_foreign_fields(
         path: dir.to_path_buf(),
         source,
     })?;
-    let extra = [
-        (
-            "granum_version",
-            format!("\"{}\"", env!("CARGO_PKG_VERSION")),
-        ),
-        (
-            "input",
-            serde_json::to_string(input).unwrap_or_else(|_| "\"?\"".into()),
-        ),
-    ];
-    let meta = outcome.fields.meta.to_json(&extra);
+    let meta = crate::fields_out::meta_json(&outcome.fields.meta, &[("input", input.into())]);
     crate::fields_out::write_all(dir, &outcome.fields, &meta)?;
     Ok(dir.to_path_buf())
 }

@@ -360,13 +360,7 @@ pub fn window_fields(dir: &Path, metrics: &Metrics) -> Result<(Scenario, Fields)
 
 /// Writes fields.npz, fields.vti and profiles.csv.
 pub fn write_fields(dir: &Path, fields: &Fields, scenario: &Scenario) -> Result<(), RunError> {
-    let extra = [
-        (
-            "granum_version",
-            format!("\"{}\"", env!("CARGO_PKG_VERSION")),
-        ),
-        ("scenario", format!("\"{}\"", scenario.name)),
-    ];
-    let meta = fields.meta.to_json(&extra);
+    let meta =
+        crate::fields_out::meta_json(&fields.meta, &[("scenario", scenario.name.clone().into())]);
     Ok(crate::fields_out::write_all(dir, fields, &meta)?)
 }
