@@ -18,7 +18,7 @@ fn read_json(py: Python<'_>, p: &Path) -> PyResult<Option<Py<PyAny>>> {
 
 /// Reads `dir`'s fields.npz, scenario.toml, metrics.json and run.json.
 pub fn load_dir(py: Python<'_>, dir: &Path) -> PyResult<Fields> {
-    let npz_path = RunDir::new(&dir).fields_npz();
+    let npz_path = RunDir::new(dir).fields_npz();
     if !npz_path.is_file() {
         let why = if !dir.is_dir() {
             "no such directory".to_string()
@@ -37,7 +37,7 @@ pub fn load_dir(py: Python<'_>, dir: &Path) -> PyResult<Fields> {
         .detach(|| granum_io::npz::read_npz(&npz_path))
         .map_err(|e| PyValueError::new_err(format!("{}: {e}", npz_path.display())))?;
     let scenario = {
-        let p = RunDir::new(&dir).scenario();
+        let p = RunDir::new(dir).scenario();
         if p.is_file() {
             let s = granum_io::scenario::Scenario::from_file(&p)
                 .map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -48,8 +48,8 @@ pub fn load_dir(py: Python<'_>, dir: &Path) -> PyResult<Fields> {
     };
     let info = RunInfo {
         scenario,
-        metrics: read_json(py, &RunDir::new(&dir).metrics())?,
-        summary: read_json(py, &RunDir::new(&dir).run_json())?,
+        metrics: read_json(py, &RunDir::new(dir).metrics())?,
+        summary: read_json(py, &RunDir::new(dir).run_json())?,
         path: Some(dir.display().to_string()),
     };
     Fields::from_npz(py, npz, info)

@@ -20,7 +20,7 @@ fn plan(
     quiet: bool,
 ) -> PyResult<(PathBuf, Scenario)> {
     let own = |dir: &Path| -> PyResult<Option<Scenario>> {
-        let f = RunDir::new(&dir).scenario();
+        let f = RunDir::new(dir).scenario();
         if f.is_file() && has_checkpoint(dir) {
             Ok(Some(
                 Scenario::from_file(&f).map_err(|e| PyValueError::new_err(e.to_string()))?,

@@ -219,7 +219,7 @@ fn progress_fraction(dir: &Path, plan_scenario: &granum_io::scenario::Scenario) 
     let path = RunDir::new(dir).timeseries();
     let text = fs::read_to_string(&path).ok()?;
     // the last complete row (a running point may be writing the next one)
-    let last_line = text.lines().filter(|l| !l.is_empty()).next_back()?;
+    let last_line = text.lines().rfind(|l| !l.is_empty())?;
     let header = text.lines().next()?;
     let last = crate::timeseries::parse(&format!("{header}\n{last_line}\n"), &path)
         .ok()?
