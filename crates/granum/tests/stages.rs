@@ -31,9 +31,12 @@ fn fill_once_then_shear_from_its_state_with_other_friction() {
     );
     let ts = std::fs::read_to_string(prep.join("timeseries.csv")).unwrap();
     // (the row written at the transition shows the shear stage at t = 0)
-    assert!(!ts
+    let shear_times: Vec<f64> = ts
         .lines()
-        .any(|l| l.starts_with("shear,") && !l.starts_with("shear,0,")));
+        .filter_map(|l| l.strip_prefix("shear,"))
+        .map(|rest| rest.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(shear_times.iter().all(|&t| t == 0.0), "{shear_times:?}");
 
     // the same prepared packing sheared with two friction sets
     let mut digests = Vec::new();
