@@ -284,6 +284,10 @@ class StudyResult(TypedDict, total=False):
     out: str
     csv: str
     """Path of study.csv."""
+    report: str
+    """Path of report.html (findings, figures, table), as --collect draws it."""
+    figures: list[str]
+    """Paths of the figures drawn (fig*.png; an .svg beside each)."""
     rows: list[dict[str, Any]]
     """The study table, one dict per named point (None where no result)."""
     ran: list[str]
@@ -307,14 +311,15 @@ def study(
     quiet: bool = False,
 ) -> StudyResult:
     """Runs the parameter study (campaigns A-F) of a preset in out (default
-    study-<preset>), in this process, and writes study.csv.
+    study-<preset>), in this process, and writes study.csv, the figures and
+    report.html.
 
     points ("A_0", "B_1", ...) or campaigns ("B", "C") select what to run
     (neither: everything); replicas runs every point with independent seeds;
     shared_bed starts every point's shear from one bed per replica. jobs
     points run side by side on threads threads each (default: chosen from
     the cell size and the cores). dry_run returns the plan without running;
-    collect only builds the table from finished points.
+    collect only builds the table, figures and report from finished points.
 
     The directory is the command line's (granum study --status / --collect
     work on it). Progress, Ctrl-C and a raising progress callback behave as

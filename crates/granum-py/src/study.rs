@@ -11,8 +11,7 @@
 
 use crate::runner::{eprint_py, run_workers, Ended, Hook, Reporter};
 use granum_study::campaign::{
-    collect_rows_replicated, replica_dir, write_csv, Campaign, Cell, NamedPoint, Plan, Preset,
-    StudyRow, BED_DIR, STUDY_CSV,
+    replica_dir, Campaign, Cell, NamedPoint, Plan, Preset, StudyRow, BED_DIR,
 };
 use granum_study::run::RunOptions;
 use granum_study::rundir::RunDir;
@@ -120,17 +119,19 @@ fn parse_campaigns(list: &[String]) -> PyResult<Vec<Campaign>> {
 }
 
 /// Runs the parameter study (campaigns A-F) of a preset in ``out`` (default
-/// ``study-<preset>``) in this process and writes ``study.csv``.
+/// ``study-<preset>``) in this process and writes ``study.csv``, the figures
+/// and ``report.html``.
 ///
 /// ``points`` (``"A_0"``, ``"B_1"``, ...) or ``campaigns`` (``"B"``, ...)
 /// select what to run (neither: everything); ``replicas`` runs every point
 /// with independent seeds; ``shared_bed`` starts every point's shear from one
 /// bed per replica; ``jobs`` points run side by side on ``threads`` threads
 /// each (default: chosen from the cell size and the cores). ``dry_run``
-/// returns the plan only; ``collect`` only builds the table.
+/// returns the plan only; ``collect`` only builds the table, figures and
+/// report from the finished points.
 ///
-/// Returns a dict: ``selected``, ``out``, ``csv``, ``rows`` (the table, one
-/// dict per named point), ``ran``, ``failed`` (point directory: error; a
+/// Returns a dict: ``selected``, ``out``, ``csv``, ``report``, ``figures``,
+/// ``rows`` (the table, one dict per named point), ``ran``, ``failed`` (point directory: error; a
 /// failed point does not stop the others). Progress, Ctrl-C and a raising
 /// ``progress`` behave as in :func:`granum.run`; finished points are kept
 /// and unfinished ones continue from their checkpoints when run again. The
@@ -263,24 +264,46 @@ pub fn study<'py>(
             return Err(e);
         }
     }
-    let rows = collect_rows_replicated(&plan, &out, replicas);
-    let csv_path = out.join(STUDY_CSV);
-    write_csv(&csv_path, &rows).map_err(verr)?;
+    let design = granum_study::report::Design {
+        replicas,
+        shared_bed,
+    };
+    let collected = py
+        .detach(|| granum_study::report::collect(&out, study_preset, &plan, design))
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let files = py
+        .detach(|| granum_plot::render_all(&out, &collected.report))
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let rows = collected.rows;
+    let csv_path = collected.table;
+    let report_path = files
+        .iter()
+        .find(|f| f.ends_with("report.html"))
+        .cloned()
+        .unwrap_or_else(|| out.join("report.html"));
     let done = rows.iter().filter(|r| r.s_over_d.is_some()).count();
     if !quiet {
         eprint_py(
             py,
             &format!(
-                "study {preset}: {done} of {} named points have results; table {} (figures and \
-                 report: granum study --preset {preset} --out {} --collect)",
+                "study {preset}: {done} of {} named points have results; table {}, report {}",
                 rows.len(),
                 csv_path.display(),
-                out.display()
+                report_path.display()
             ),
         )?;
     }
     result.set_item("out", out.display().to_string())?;
     result.set_item("csv", csv_path.display().to_string())?;
+    result.set_item("report", report_path.display().to_string())?;
+    result.set_item(
+        "figures",
+        files
+            .iter()
+            .filter(|f| f.extension().is_some_and(|e| e == "png"))
+            .map(|f| f.display().to_string())
+            .collect::<Vec<_>>(),
+    )?;
     result.set_item("rows", rows_to_py(py, &rows)?)?;
     result.set_item("ran", ran)?;
     let f = PyDict::new(py);

@@ -72,6 +72,7 @@ def test_study_plan_and_selection():
 def test_study_collect_on_an_empty_study(tmp_path):
     r = granum.study("smoke", out=tmp_path / "s", collect=True, quiet=True)
     assert Path(r["csv"]).is_file() and r["ran"] == [] and r["failed"] == {}
+    assert Path(r["report"]).name == "report.html" and Path(r["report"]).is_file()
     assert {row["name"] for row in r["rows"]} >= {"A_0", "B_1"}
     assert all(row["s_over_d"] is None for row in r["rows"])
 
@@ -106,6 +107,12 @@ def test_study_runs_a_point_in_process_and_resumes_it(tmp_path):
     rows = {row["name"]: row for row in r["rows"]}
     assert rows["A_0"]["s_over_d"] > 0.0 and rows["B_1"]["s_over_d"] is None
     assert (point / "done").is_file() and Path(r["csv"]).is_file()
+    # the figures and report, as the command line's --collect draws them
+    html = Path(r["report"]).read_text()
+    assert "Findings" in html and "A_0" in html
+    figs = {Path(f).name for f in r["figures"]}
+    assert {"fig3.png", "fig4.png", "fig5.png"} <= figs, figs
+    assert all(Path(f).stat().st_size > 1000 for f in r["figures"])
     assert granum.load(point).summary["resumed"] >= 1
     # nothing left to run
     again = granum.study("smoke", out=out, points=["A_0"], quiet=True)
