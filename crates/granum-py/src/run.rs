@@ -149,6 +149,7 @@ pub fn run(
             threads,
             progress: Some(&mut cb),
             notice: Some(&mut note),
+            cancel: Some(hook.cancel()),
             until,
             from: start_from.clone(),
             ..Default::default()

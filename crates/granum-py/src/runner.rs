@@ -2,11 +2,11 @@
 //! the GIL while the calling thread shows progress, calls the user's
 //! progress callback and checks for Ctrl-C.
 //!
-//! Stopping: the workers' progress hooks (called by granum-study's run loop
-//! between chunks of steps, after any checkpoint of the chunk is written)
-//! unwind with a private payload once a stop is asked for. Everything on the
-//! way is dropped normally and the run directory is left as at its last
-//! checkpoint, so running it again continues from there.
+//! Stopping: Ctrl-C or a raising callback sets the stop flag, which the
+//! workers hand to granum-study's run loop as `RunOptions::cancel`; the run
+//! writes a checkpoint at the step it has reached and returns, so running it
+//! again continues from exactly there. Work between runs checks
+//! [`Hook::stopping`].
 
 use granum_study::run::ProgressInfo;
 use pyo3::exceptions::PyRuntimeError;
@@ -17,9 +17,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-
-/// The unwind payload of a stopped worker.
-struct Stopped;
 
 /// What workers tell the calling thread.
 pub enum Msg {
@@ -47,12 +44,9 @@ impl Hook {
         self.stop.load(Ordering::SeqCst)
     }
 
-    /// Unwinds out of the work when a stop has been asked for; call it only
-    /// where the work may be abandoned (between checkpointed chunks).
-    pub fn stop_point(&self) {
-        if self.stopping() {
-            panic::resume_unwind(Box::new(Stopped));
-        }
+    /// The stop flag, for `RunOptions::cancel`.
+    pub fn cancel(&self) -> &AtomicBool {
+        &self.stop
     }
 
     /// Sends a note to be shown to the user.
@@ -60,12 +54,10 @@ impl Hook {
         let _ = self.tx.send(Msg::Note(text.into()));
     }
 
-    /// A progress callback for `RunOptions::progress`: forwards the progress
-    /// and is the run's stop point.
+    /// A progress callback for `RunOptions::progress`: forwards the progress.
     pub fn progress(&self, label: &str) -> impl FnMut(&ProgressInfo) + '_ {
         let label = label.to_string();
         move |p: &ProgressInfo| {
-            self.stop_point();
             let _ = self.tx.send(Msg::Progress {
                 label: label.clone(),
                 info: p.clone(),
@@ -217,11 +209,9 @@ where
             .collect::<Vec<_>>()
     });
     let mut out = Vec::with_capacity(results.len());
-    let mut stopped = false;
     for r in results {
         match r {
             Ok(v) => out.push(v),
-            Err(payload) if payload.is::<Stopped>() => stopped = true,
             Err(payload) => {
                 let what = payload
                     .downcast_ref::<String>()
@@ -236,7 +226,6 @@ where
     }
     match first_err {
         Some(e) => Ok(Ended::Stopped(e)),
-        None if stopped => Err(PyRuntimeError::new_err("the work was stopped")),
         None => Ok(Ended::Done(out)),
     }
 }

@@ -56,6 +56,7 @@ fn make_shared_bed(
         threads,
         progress: Some(&mut cb),
         notice: Some(&mut note),
+        cancel: Some(hook.cancel()),
         ..Default::default()
     };
     let scn = granum_study::study::shared_bed_scenario(preset, replica);
@@ -72,7 +73,13 @@ fn run_one(dir: &Path, preset: Preset, threads: usize, hook: &Hook) -> Result<()
     let mut cb = hook.progress(&job.params.dir);
     let mut note = |m: &str| hook.note(m);
     let m = job
-        .run(&lock, threads, Some(&mut cb), Some(&mut note))
+        .run(
+            &lock,
+            threads,
+            Some(&mut cb),
+            Some(&mut note),
+            Some(hook.cancel()),
+        )
         .map_err(|e| e.to_string())?;
     if let Some(m) = m {
         hook.note(format!(

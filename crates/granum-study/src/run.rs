@@ -237,6 +237,10 @@ pub struct RunOptions<'a> {
     /// Called with each notice for the user (the state a run starts from, a
     /// damaged checkpoint passed over); None drops them.
     pub notice: Option<&'a mut dyn FnMut(&str)>,
+    /// Set from outside (another thread, a signal handler) to stop the run:
+    /// it writes a checkpoint at the current step and returns
+    /// [`RunOutcome::Interrupted`], so that nothing run so far is lost.
+    pub cancel: Option<&'a std::sync::atomic::AtomicBool>,
     /// Stop (with a checkpoint) once this stage is complete.
     pub until: Option<Stage>,
     /// Start a new run directory from another run's stage file
@@ -311,6 +315,7 @@ impl Default for RunOptions<'_> {
             stop_after_checkpoints: None,
             progress: None,
             notice: None,
+            cancel: None,
             until: None,
             from: None,
             stage_steps: None,
@@ -325,7 +330,8 @@ impl Default for RunOptions<'_> {
 pub enum RunOutcome {
     /// Every stage is done; the summary as written to run.json.
     Finished(RunSummary),
-    /// Stopped by `stop_after_checkpoints`, or after the stage of `until`.
+    /// Stopped by `stop_after_checkpoints`, after the stage of `until`, or
+    /// by `cancel` (with a checkpoint at the step it stopped).
     Interrupted,
 }
 
@@ -680,6 +686,23 @@ pub fn run_cell(
                 chunk_t0 = Instant::now();
                 chunk_steps = 0;
             }
+        }
+        if run.stage != Stage::Done
+            && opts
+                .cancel
+                .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
+        {
+            // stopped from outside: keep everything up to this step
+            write_checkpoint_rotating(
+                dir,
+                &run,
+                &mut book,
+                &resolved,
+                sampler,
+                wall_before,
+                t_start,
+            )?;
+            return Ok(RunOutcome::Interrupted);
         }
     }
     book.wall_seconds = wall_before + t_start.elapsed().as_secs_f64();

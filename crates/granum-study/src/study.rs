@@ -163,20 +163,23 @@ impl PointJob {
     }
 
     /// Runs the point (resuming what exists) on `threads` threads, under `lock`
-    /// (from [`PointJob::lock`]), with progress and notices for the user; its
-    /// metrics, None when the run stopped early.
+    /// (from [`PointJob::lock`]), with progress and notices for the user and
+    /// a stop flag (`RunOptions::cancel`); its metrics, None when the run
+    /// stopped early.
     pub fn run<'a>(
         &self,
         lock: &DirLock,
         threads: usize,
         progress: Option<&'a mut dyn FnMut(&ProgressInfo)>,
         notice: Option<&'a mut dyn FnMut(&str)>,
+        cancel: Option<&'a std::sync::atomic::AtomicBool>,
     ) -> Result<Option<Metrics>, StudyError> {
         debug_assert_eq!(lock.path(), self.dir.join(POINT_LOCK));
         let opts = RunOptions {
             threads,
             progress,
             notice,
+            cancel,
             from: self.from.clone(),
             ..Default::default()
         };

@@ -145,6 +145,64 @@ fn kill_and_resume_is_bit_identical() {
 }
 
 #[test]
+fn a_cancelled_run_keeps_its_last_step_and_resumes_bit_identically() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let scn = smoke(40.0);
+    let full = tempfile::tempdir().unwrap();
+    let RunOutcome::Finished(a) =
+        run_cell(full.path(), &scn, &mut NoSampler, RunOptions::default()).unwrap()
+    else {
+        panic!()
+    };
+    // stop from "outside" (here the progress callback) mid-shear, between
+    // two regular checkpoints (every 10 time units)
+    let dir = tempfile::tempdir().unwrap();
+    let cancel = AtomicBool::new(false);
+    let mut stopped_at = None;
+    let mut cb = |p: &granum_study::run::ProgressInfo| {
+        if p.stage == granum_study::cell::Stage::Shear && p.stage_time > 13.0 {
+            stopped_at.get_or_insert(p.stage_time);
+            cancel.store(true, Ordering::Relaxed);
+        }
+    };
+    let opts = RunOptions {
+        progress: Some(&mut cb),
+        cancel: Some(&cancel),
+        ..Default::default()
+    };
+    assert_eq!(
+        run_cell(dir.path(), &scn, &mut NoSampler, opts).unwrap(),
+        RunOutcome::Interrupted
+    );
+    let t_stop = stopped_at.expect("the shear was reached");
+    // the checkpoint holds the step it stopped at, not the last regular one
+    let bytes = granum_io::container::read(
+        &dir.path().join("checkpoint.bin"),
+        granum_study::run::CHECKPOINT_KIND,
+        &[granum_study::run::CHECKPOINT_VERSION],
+    )
+    .unwrap();
+    let mut d = granum_io::container::Decoder::new(&bytes);
+    let _ = d.get_str().unwrap();
+    let st = granum_study::checkpoint::decode_cell_state(&mut d).unwrap();
+    assert!(
+        st.sim.time >= 13.0 && st.sim.time <= t_stop + 1e-9,
+        "checkpoint at t = {}, stop asked at {t_stop}",
+        st.sim.time
+    );
+    let RunOutcome::Finished(b) =
+        run_cell(dir.path(), &scn, &mut NoSampler, RunOptions::default()).unwrap()
+    else {
+        panic!()
+    };
+    assert_eq!(a.state_digest, b.state_digest);
+    assert_eq!(b.resumed, 1);
+    let ta = std::fs::read_to_string(full.path().join("timeseries.csv")).unwrap();
+    let tb = std::fs::read_to_string(dir.path().join("timeseries.csv")).unwrap();
+    assert_eq!(ta, tb);
+}
+
+#[test]
 fn threads_do_not_change_the_result() {
     let scn = smoke(20.0);
     let mut digests = Vec::new();

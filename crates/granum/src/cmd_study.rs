@@ -32,7 +32,7 @@ pub fn run_point(a: RunPointArgs) -> Result<()> {
     let mut prog = crate::progress::Progress::new(&job.params.dir);
     let mut cb = |p: &granum_study::run::ProgressInfo| prog.show(p);
     let mut note = |m: &str| eprintln!("{m}");
-    let m = job.run(&lock, a.threads, Some(&mut cb), Some(&mut note))?;
+    let m = job.run(&lock, a.threads, Some(&mut cb), Some(&mut note), None)?;
     prog.finish();
     if let Some(m) = m {
         eprintln!(
