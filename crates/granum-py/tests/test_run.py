@@ -33,8 +33,11 @@ def short_run(tmp_path_factory):
     seen = []
 
     def interrupt_in_shear(p):
+        # at the shear's first report (always sent at a stage change): the
+        # smoke shear takes about a second, so a later report could come
+        # too close to its end for the resumed run to report the shear
         seen.append(p)
-        if p["stage"] == "shear" and p["time"] > 5.0:
+        if p["stage"] == "shear":
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
@@ -162,9 +165,12 @@ def test_ctrl_c_stops_the_run_and_leaves_it_resumable(tmp_path):
     import time
 
     out = tmp_path / "sigint"
+    # a shear long enough (several seconds even on a fast machine) to be
+    # certainly running when the signal comes
+    longer = {**SHORT, "stages": {**SHORT["stages"], "shear_time": 400.0}}
     code = (
         "import granum, sys\n"
-        f"granum.run({SHORT!r}, out={str(out)!r})\n"
+        f"granum.run({longer!r}, out={str(out)!r})\n"
         "print('finished')\n"
     )
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
@@ -175,7 +181,7 @@ def test_ctrl_c_stops_the_run_and_leaves_it_resumable(tmp_path):
         while not (out / "stage_fill.bin").is_file() and proc.poll() is None:
             assert time.monotonic() < deadline, "the fill did not end in time"
             time.sleep(0.05)
-        time.sleep(1.0)
+        time.sleep(0.2)
         assert proc.poll() is None, "the run ended before it could be interrupted"
         t0 = time.monotonic()
         proc.send_signal(signal.SIGINT)

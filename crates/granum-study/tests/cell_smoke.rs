@@ -11,6 +11,19 @@ fn smoke(shear_time: f64) -> Scenario {
     s
 }
 
+/// The cell state in `dir`'s current checkpoint.
+fn checkpoint_state(dir: &std::path::Path) -> granum_study::cell::CellState {
+    let bytes = granum_io::container::read(
+        &dir.join("checkpoint.bin"),
+        granum_study::run::CHECKPOINT_KIND,
+        &[granum_study::run::CHECKPOINT_VERSION],
+    )
+    .unwrap();
+    let mut d = granum_io::container::Decoder::new(&bytes);
+    let _ = d.get_str().unwrap();
+    granum_study::checkpoint::decode_cell_state(&mut d).unwrap()
+}
+
 #[test]
 fn smoke_preset_end_to_end_physics() {
     let dir = tempfile::tempdir().unwrap();
@@ -21,15 +34,7 @@ fn smoke_preset_end_to_end_physics() {
     };
     // the final state, from the last checkpoint
     let spec = granum_study::run::cell_spec(&scn, 1);
-    let bytes = granum_io::container::read(
-        &dir.path().join("checkpoint.bin"),
-        granum_study::run::CHECKPOINT_KIND,
-        &[granum_study::run::CHECKPOINT_VERSION],
-    )
-    .unwrap();
-    let mut d = granum_io::container::Decoder::new(&bytes);
-    let _ = d.get_str().unwrap();
-    let st = granum_study::checkpoint::decode_cell_state(&mut d).unwrap();
+    let st = checkpoint_state(dir.path());
     let p = &st.sim.particles;
     let (hw, v) = (0.5 * spec.width, spec.wall_velocity);
 
@@ -176,15 +181,7 @@ fn a_cancelled_run_keeps_its_last_step_and_resumes_bit_identically() {
     );
     let t_stop = stopped_at.expect("the shear was reached");
     // the checkpoint holds the step it stopped at, not the last regular one
-    let bytes = granum_io::container::read(
-        &dir.path().join("checkpoint.bin"),
-        granum_study::run::CHECKPOINT_KIND,
-        &[granum_study::run::CHECKPOINT_VERSION],
-    )
-    .unwrap();
-    let mut d = granum_io::container::Decoder::new(&bytes);
-    let _ = d.get_str().unwrap();
-    let st = granum_study::checkpoint::decode_cell_state(&mut d).unwrap();
+    let st = checkpoint_state(dir.path());
     assert!(
         st.sim.time >= 13.0 && st.sim.time <= t_stop + 1e-9,
         "checkpoint at t = {}, stop asked at {t_stop}",
