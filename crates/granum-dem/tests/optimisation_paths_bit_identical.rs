@@ -8,7 +8,9 @@
 //! - spatial sorting on and off,
 //! - 1 and 2 threads,
 //! - different Verlet skins (so different candidate lists and rebuild steps),
-//! - the SIMD lane kernel on and off (`SimConfig::simd`),
+//! - the SIMD lane kernel on and off (`SimConfig::simd`), and at 8 lanes
+//!   (AVX-512) and 4 lanes (AVX2, `SimConfig::avx512` off) where the CPU
+//!   has them,
 //!
 //! and combinations of them. Positions, velocities, ω, forces, torques, every
 //! spring and every contact's force, couple and torques are compared bit for bit
@@ -35,6 +37,7 @@ struct Path {
     spatial_sort: bool,
     skin: f64,
     simd: bool,
+    avx512: bool,
 }
 
 fn cell(path: Path) -> Simulation {
@@ -79,6 +82,7 @@ fn cell(path: Path) -> Simulation {
     cfg.spatial_sort = path.spatial_sort;
     cfg.skin = path.skin;
     cfg.simd = path.simd;
+    cfg.avx512 = path.avx512;
     Simulation::new(cfg, p, SpeciesTable::uniform(1, params), vec![]).expect("valid set-up")
 }
 
@@ -146,16 +150,22 @@ fn snapshot(s: &Simulation) -> Snapshot {
     }
 }
 
-/// The kernel a uniform-species cell must dispatch to: the AVX2 lanes on an
-/// x86_64 CPU that has AVX2 (CI's machines do), portable lanes elsewhere,
-/// the scalar kernel with SIMD off.
-fn expected_kernel(simd: bool) -> KernelKind {
+/// The kernel a uniform-species cell must dispatch to: on x86_64 the
+/// AVX-512 lanes where the CPU has AVX-512F and they are allowed, else the
+/// AVX2 lanes where it has AVX2 (CI's machines do); portable lanes
+/// elsewhere; the scalar kernel with SIMD off.
+fn expected_kernel(simd: bool, avx512: bool) -> KernelKind {
     if !simd {
         return KernelKind::Scalar;
     }
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if avx512 && std::arch::is_x86_feature_detected!("avx512f") {
+            KernelKind::LanesAvx512
+        } else if std::arch::is_x86_feature_detected!("avx2") {
+            if avx512 {
+                eprintln!("this CPU has no AVX-512F: the 8-lane kernel cannot run here");
+            }
             KernelKind::LanesAvx2
         } else {
             eprintln!("this CPU has no AVX2: the lane kernel cannot run here");
@@ -164,6 +174,7 @@ fn expected_kernel(simd: bool) -> KernelKind {
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
+        let _ = avx512;
         KernelKind::Lanes
     }
 }
@@ -181,10 +192,11 @@ fn sort_threads_skin_and_simd_paths_are_bit_identical() {
         spatial_sort: true,
         skin: 0.2,
         simd: true,
+        avx512: true,
     };
     let (reference, s) = run(reference_path);
     // the comparison covers the lane kernel only if the reference used it
-    assert_eq!(s.pair_kernel(), expected_kernel(true));
+    assert_eq!(s.pair_kernel(), expected_kernel(true, true));
     // the comparison is not trivial: a dense, sheared packing with loaded springs
     let d = s.diagnostics();
     let st = s.state();
@@ -222,21 +234,24 @@ fn sort_threads_skin_and_simd_paths_are_bit_identical() {
     assert!((0..p.len()).any(|k| p.kind[k] == Kind::Fixed && p.pos[k].x < x0(p.id[k])));
 
     let paths = [
-        (2, true, 0.2, true),
-        (1, false, 0.2, true),
-        (2, false, 0.2, true),
-        (1, true, 0.05, true),
-        (2, false, 0.6, true),
-        (1, true, 0.2, false),
-        (2, false, 0.05, false),
-        (1, false, 0.6, false),
+        (2, true, 0.2, true, true),
+        (1, false, 0.2, true, true),
+        (2, false, 0.2, true, true),
+        (1, true, 0.05, true, true),
+        (2, false, 0.6, true, true),
+        (1, true, 0.2, true, false),
+        (2, false, 0.05, true, false),
+        (1, true, 0.2, false, true),
+        (2, false, 0.05, false, true),
+        (1, false, 0.6, false, true),
     ];
-    for (threads, spatial_sort, skin, simd) in paths {
+    for (threads, spatial_sort, skin, simd, avx512) in paths {
         let path = Path {
             threads,
             spatial_sort,
             skin,
             simd,
+            avx512,
         };
         let (other, s) = run(path);
         println!(
@@ -244,7 +259,7 @@ fn sort_threads_skin_and_simd_paths_are_bit_identical() {
             s.neighbor_builds(),
             s.pair_kernel()
         );
-        assert_eq!(s.pair_kernel(), expected_kernel(simd), "{path:?}");
+        assert_eq!(s.pair_kernel(), expected_kernel(simd, avx512), "{path:?}");
         assert!(
             other.particles == reference.particles,
             "particles differ: {path:?}"

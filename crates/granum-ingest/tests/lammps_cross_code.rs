@@ -34,7 +34,7 @@ use granum_cg::{
 };
 use granum_ingest::{open, Frame, Mapping, Partner, Source};
 use granum_study::cgrun::{averager_from_block, block_fields};
-use granum_study::reference::{reference_simulation, BenchModel};
+use granum_study::reference::{reference_simulation, BenchModel, KernelChoice};
 use granum_study::samples::SampleBuffers;
 
 /// Steps of the sheared runs (one period of the bed's oscillation) and the
@@ -612,7 +612,8 @@ fn twist_stats(contacts: &Path) -> (usize, usize, usize) {
 
 fn granum_run(cg: &CoarseGrainer, settled: &Path) -> RunResult {
     let data = granum_io::lammps::LammpsData::read(settled).unwrap();
-    let mut sim = reference_simulation(&data, BenchModel::Full, 1, true).unwrap();
+    let mut sim =
+        reference_simulation(&data, BenchModel::Full, 1, true, KernelChoice::Lanes).unwrap();
     sim.prepare().unwrap();
     let mut buf = SampleBuffers::default();
     let mut avg = averager(cg, NSTEPS, EVERY);

@@ -14,7 +14,7 @@ use granum_io::scenario::Scenario;
 
 use crate::campaign::{Plan, Preset};
 use crate::cgrun::{CgSampler, CgSettings};
-use crate::reference::{reference_simulation, BenchModel};
+use crate::reference::{reference_simulation, BenchModel, KernelChoice};
 use crate::run::{run_cell, PhaseTimes, RunError, RunOptions, StagePhases};
 use crate::samples::SampleBuffers;
 
@@ -72,7 +72,7 @@ pub fn cg_overhead(
     samples: u64,
     threads: usize,
 ) -> Result<CgOverhead, BenchError> {
-    let mut sim = reference_simulation(data, BenchModel::Full, threads, true)?;
+    let mut sim = reference_simulation(data, BenchModel::Full, threads, true, KernelChoice::Lanes)?;
     let cg = CoarseGrainer::new(Gaussian::new(1.0)?, Grid::study_default());
     let mut avg = TimeAverager::new(&cg, 0.0, 1e9, 8)?;
     let mut buf = SampleBuffers::default();
@@ -109,6 +109,8 @@ pub fn cg_overhead(
 /// One timing of the reference case.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CellSpeed {
+    /// The pair kernel that ran (`avx512`, `avx2`, `scalar`, `lanes`).
+    pub kernel: &'static str,
     /// Threads.
     pub threads: usize,
     /// Particles.
@@ -152,8 +154,9 @@ pub fn cell_speed(
     steps: u64,
     warmup: u64,
     spatial_sort: bool,
+    kernel: KernelChoice,
 ) -> Result<CellSpeed, BenchError> {
-    let mut sim = reference_simulation(data, model, threads, spatial_sort)?;
+    let mut sim = reference_simulation(data, model, threads, spatial_sort, kernel)?;
     sim.run(warmup)?;
     let before = sim.timings();
     let t0 = Instant::now();
@@ -164,6 +167,7 @@ pub fn cell_speed(
     let d = sim.diagnostics();
     let share = |a: f64, b: f64| 100.0 * (a - b) / secs;
     Ok(CellSpeed {
+        kernel: sim.pair_kernel().name(),
         threads,
         particles: n,
         steps,

@@ -55,12 +55,32 @@ pub fn particles_from_lammps(data: &LammpsData, wall_velocity: f64) -> Particles
     p
 }
 
+/// Which pair kernel a benchmark may use (all give the same bits).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KernelChoice {
+    /// The engine's default: 4 lanes (AVX2 on x86_64).
+    Lanes,
+    /// 8 lanes (AVX-512) where the CPU has them, else as `Lanes`.
+    Avx512,
+    /// The one-pair-at-a-time kernel.
+    Scalar,
+}
+
+impl KernelChoice {
+    /// Sets the engine switches that select this kernel.
+    pub fn apply(self, cfg: &mut SimConfig) {
+        cfg.simd = self != KernelChoice::Scalar;
+        cfg.avx512 = self == KernelChoice::Avx512;
+    }
+}
+
 /// The reference simulation: dt = 0.001, g = 1, k_n = 2000, all γ = 2.5.
 pub fn reference_simulation(
     data: &LammpsData,
     model: BenchModel,
     threads: usize,
     spatial_sort: bool,
+    kernel: KernelChoice,
 ) -> Result<Simulation, DemError> {
     let p = particles_from_lammps(data, 0.0125);
     let b = data.bounds;
@@ -80,6 +100,7 @@ pub fn reference_simulation(
     cfg.threads = threads;
     cfg.spatial_sort = spatial_sort;
     cfg.max_overlap_fraction_fixed = 1.0;
+    kernel.apply(&mut cfg);
     Simulation::new(cfg, p, SpeciesTable::uniform(1, params), vec![])
 }
 

@@ -4,7 +4,7 @@
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use granum_study::campaign::{Campaign, NamedPoint};
 use granum_study::cell::Stage;
-use granum_study::reference::BenchModel;
+use granum_study::reference::{BenchModel, KernelChoice};
 use granum_study::sizing::Limit;
 use std::path::PathBuf;
 use std::str::FromStr;
@@ -156,6 +156,29 @@ impl ModelName {
         match self {
             ModelName::Full => BenchModel::Full,
             ModelName::Sliding => BenchModel::Sliding,
+        }
+    }
+}
+
+/// A pair kernel a benchmark may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum KernelName {
+    /// What runs use: 4 lanes (AVX2).
+    #[value(alias = "avx2")]
+    Lanes,
+    /// 8 lanes (AVX-512) where the CPU has them.
+    Avx512,
+    /// One pair at a time.
+    Scalar,
+}
+
+impl KernelName {
+    /// The benchmark's kernel choice.
+    pub fn choice(self) -> KernelChoice {
+        match self {
+            KernelName::Lanes => KernelChoice::Lanes,
+            KernelName::Avx512 => KernelChoice::Avx512,
+            KernelName::Scalar => KernelChoice::Scalar,
         }
     }
 }
@@ -481,6 +504,10 @@ pub struct CellBenchArgs {
     /// Turn spatial sorting off.
     #[arg(long)]
     pub no_sort: bool,
+    /// Pair kernels to measure (comma separated; each with every thread count,
+    /// interleaved so that all see the same machine load).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "lanes")]
+    pub kernels: Vec<KernelName>,
 }
 
 #[cfg(test)]

@@ -64,14 +64,24 @@ fn cg(a: CgBenchArgs) -> Result<()> {
 fn cell(a: CellBenchArgs) -> Result<()> {
     let model = a.model.model();
     let data = read_data(&a.lammps_data)?;
-    for t in a.threads {
-        let r = granum_study::bench::cell_speed(&data, model, t, a.steps, a.warmup, !a.no_sort)?;
-        println!(
-            "granum {:?} threads {}: {:.3e} particle-steps/s ({} particles, {} steps, {:.2} s); \
+    for &t in &a.threads {
+        for k in &a.kernels {
+            let r = granum_study::bench::cell_speed(
+                &data,
+                model,
+                t,
+                a.steps,
+                a.warmup,
+                !a.no_sort,
+                k.choice(),
+            )?;
+            println!(
+            "granum {:?} threads {} kernel {}: {:.3e} particle-steps/s ({} particles, {} steps, {:.2} s); \
              contacts per flow particle {:.3}; time: pair forces {:.0}%, neighbour search {:.0}%, \
              integration {:.0}%, other {:.0}%; {} list builds; peak memory {:.0} bytes/particle",
             model,
             t,
+            r.kernel,
             r.particle_steps_per_s(),
             r.particles,
             r.steps,
@@ -84,6 +94,7 @@ fn cell(a: CellBenchArgs) -> Result<()> {
             r.list_builds,
             r.peak_bytes_per_particle
         );
+        }
     }
     Ok(())
 }

@@ -1,4 +1,5 @@
-//! The contact law evaluated for [`W`] contacts at once (one per lane).
+//! The contact law evaluated for several contacts at once, one per lane (4
+//! lanes in an AVX2 register, 8 in an AVX-512 register).
 //!
 //! This is the *same arithmetic* as [`super::evaluate`] and the four sub-law
 //! modules, written over small fixed-size arrays so that the compiler can map
@@ -23,102 +24,215 @@
 //! `optimisation_paths_bit_identical` compares both paths bit for bit.
 
 use crate::species::ContactParams;
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// Number of lanes (contacts evaluated together).
-pub const W: usize = 4;
+/// The most lanes any lane type has (buffers of the lane driver are sized
+/// for it).
+pub const MAX_W: usize = 8;
+
+/// One f64 per lane, with the operations the contact law needs. Every
+/// operation is the lane-wise IEEE operation of the scalar code.
+pub trait Lane:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// A per-lane mask of this width.
+    type M: Mask<Self>;
+    /// Every lane `x`.
+    fn splat(x: f64) -> Self;
+    /// Square root per lane (correctly rounded).
+    fn sqrt(self) -> Self;
+    /// Clears the sign bit, as `f64::abs`.
+    fn abs(self) -> Self;
+    /// The smaller of two lanes that are not NaN.
+    fn min(self, o: Self) -> Self;
+    /// `self <= o` per lane (false where either is NaN).
+    fn le(self, o: Self) -> Self::M;
+    /// `self > o` per lane (false where either is NaN).
+    fn gt(self, o: Self) -> Self::M;
+    /// `self != o` per lane (true where either is NaN).
+    fn ne(self, o: Self) -> Self::M;
+    /// `self < o` per lane (false where either is NaN).
+    fn lt(self, o: Self) -> Self::M;
+    /// `!(self >= o)` per lane (true where either is NaN).
+    fn nge(self, o: Self) -> Self::M;
+}
+
+/// A lane type of width `W`: moving lanes to and from memory.
+pub trait Lanes<const W: usize>: Lane {
+    /// Lane l from `a[l]`.
+    fn from_array(a: [f64; W]) -> Self;
+    /// Lane l to `a[l]`.
+    fn to_array(self) -> [f64; W];
+    /// Loads lane l from the three consecutive f64 at `src[l]` (a `DVec3`).
+    ///
+    /// # Safety
+    /// Each `src[l]` must point to three readable f64.
+    unsafe fn load3(src: [*const f64; W]) -> V<Self>;
+    /// Stores lanes `0..n` as three consecutive f64 at `dst[l]`.
+    ///
+    /// # Safety
+    /// Each `dst[l]`, l < n, must point to three writable f64.
+    unsafe fn store3(v: V<Self>, dst: [*mut f64; W], n: usize);
+}
+
+/// A per-lane mask.
+pub trait Mask<F>: Copy {
+    /// Lane-wise `if m { a } else { b }`.
+    fn select(self, a: F, b: F) -> F;
+    /// True if any lane is set.
+    fn any(self) -> bool;
+    /// Bit l set where lane l is set.
+    fn bits(self) -> u32;
+    /// [`Mask::select`] on each component.
+    #[inline(always)]
+    fn select3(self, a: V<F>, b: V<F>) -> V<F> {
+        V {
+            x: self.select(a.x, b.x),
+            y: self.select(a.y, b.y),
+            z: self.select(a.z, b.z),
+        }
+    }
+}
 
 #[cfg(target_arch = "x86_64")]
-pub use avx::{load3, store3, F, M};
+pub use avx::F as Avx2;
+#[cfg(target_arch = "x86_64")]
+pub use avx512::F as Avx512;
 #[cfg(not(target_arch = "x86_64"))]
-pub use portable::{load3, store3, F, M};
+pub use portable::F as Portable;
 
-/// Lanes in AVX registers (x86_64). Every function here may only run inside a
-/// function compiled with `#[target_feature(enable = "avx2")]` on a CPU that
-/// has AVX2 (the engine selects that kernel only after run-time detection).
+/// Lanes in AVX registers (x86_64), 4 per register. Every function here may
+/// only run inside a function compiled with `#[target_feature(enable =
+/// "avx2")]` on a CPU that has AVX2 (the engine selects that kernel only
+/// after run-time detection).
 #[cfg(target_arch = "x86_64")]
 mod avx {
-    use super::W;
+    use super::{Lane, Lanes, Mask, V};
     use std::arch::x86_64::*;
+
+    const W: usize = 4;
 
     /// One f64 per lane.
     #[derive(Clone, Copy, Debug)]
-    pub struct F(__m256d);
+    pub struct F(pub(super) __m256d);
 
     /// A per-lane mask (all bits set = true).
     #[derive(Clone, Copy, Debug)]
     pub struct M(__m256d);
 
     // SAFETY (all blocks below): AVX is available, see the module comment.
-    impl F {
+    impl Lane for F {
+        type M = M;
         #[inline(always)]
-        pub fn splat(x: f64) -> F {
+        fn splat(x: f64) -> F {
             unsafe { F(_mm256_set1_pd(x)) }
         }
         #[inline(always)]
-        pub fn from_array(a: [f64; W]) -> F {
+        fn sqrt(self) -> F {
+            unsafe { F(_mm256_sqrt_pd(self.0)) }
+        }
+        #[inline(always)]
+        fn abs(self) -> F {
+            unsafe { F(_mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0)) }
+        }
+        #[inline(always)]
+        fn min(self, o: F) -> F {
+            unsafe { F(_mm256_min_pd(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn le(self, o: F) -> M {
+            unsafe { M(_mm256_cmp_pd::<_CMP_LE_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn gt(self, o: F) -> M {
+            unsafe { M(_mm256_cmp_pd::<_CMP_GT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn ne(self, o: F) -> M {
+            unsafe { M(_mm256_cmp_pd::<_CMP_NEQ_UQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn lt(self, o: F) -> M {
+            unsafe { M(_mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn nge(self, o: F) -> M {
+            unsafe { M(_mm256_cmp_pd::<_CMP_NGE_UQ>(self.0, o.0)) }
+        }
+    }
+
+    impl Lanes<W> for F {
+        #[inline(always)]
+        fn from_array(a: [f64; W]) -> F {
             unsafe { F(_mm256_loadu_pd(a.as_ptr())) }
         }
         #[inline(always)]
-        pub fn sqrt(self) -> F {
-            unsafe { F(_mm256_sqrt_pd(self.0)) }
-        }
-        /// Clears the sign bit, as `f64::abs`.
-        #[inline(always)]
-        pub fn abs(self) -> F {
-            unsafe { F(_mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0)) }
-        }
-        /// `self <= o` per lane (false where either is NaN).
-        #[inline(always)]
-        pub fn le(self, o: F) -> M {
-            unsafe { M(_mm256_cmp_pd::<_CMP_LE_OQ>(self.0, o.0)) }
-        }
-        /// `self > o` per lane (false where either is NaN).
-        #[inline(always)]
-        pub fn gt(self, o: F) -> M {
-            unsafe { M(_mm256_cmp_pd::<_CMP_GT_OQ>(self.0, o.0)) }
-        }
-        /// `self != o` per lane (true where either is NaN).
-        #[inline(always)]
-        pub fn ne(self, o: F) -> M {
-            unsafe { M(_mm256_cmp_pd::<_CMP_NEQ_UQ>(self.0, o.0)) }
-        }
-        /// `self < o` per lane (false where either is NaN).
-        #[inline(always)]
-        pub fn lt(self, o: F) -> M {
-            unsafe { M(_mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0)) }
-        }
-        /// `!(self >= o)` per lane (true where either is NaN).
-        #[inline(always)]
-        pub fn nge(self, o: F) -> M {
-            unsafe { M(_mm256_cmp_pd::<_CMP_NGE_UQ>(self.0, o.0)) }
-        }
-        #[inline(always)]
-        pub fn to_array(self) -> [f64; W] {
+        fn to_array(self) -> [f64; W] {
             let mut a = [0.0; W];
             unsafe { _mm256_storeu_pd(a.as_mut_ptr(), self.0) };
             a
         }
-        /// The smaller of two lanes that are not NaN.
         #[inline(always)]
-        pub fn min(self, o: F) -> F {
-            unsafe { F(_mm256_min_pd(self.0, o.0)) }
+        unsafe fn load3(src: [*const f64; W]) -> V<F> {
+            unsafe {
+                let a0 = _mm_loadu_pd(src[0]);
+                let a1 = _mm_loadu_pd(src[1]);
+                let a2 = _mm_loadu_pd(src[2]);
+                let a3 = _mm_loadu_pd(src[3]);
+                let t02 = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(a0), a2); // x0 y0 x2 y2
+                let t13 = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(a1), a3); // x1 y1 x3 y3
+                let z01 = _mm_loadh_pd(_mm_load_sd(src[0].add(2)), src[1].add(2));
+                let z23 = _mm_loadh_pd(_mm_load_sd(src[2].add(2)), src[3].add(2));
+                V {
+                    x: F(_mm256_unpacklo_pd(t02, t13)),
+                    y: F(_mm256_unpackhi_pd(t02, t13)),
+                    z: F(_mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(z01), z23)),
+                }
+            }
+        }
+        #[inline(always)]
+        unsafe fn store3(v: V<F>, dst: [*mut f64; W], n: usize) {
+            unsafe {
+                let xy02 = _mm256_unpacklo_pd(v.x.0, v.y.0); // x0 y0 x2 y2
+                let xy13 = _mm256_unpackhi_pd(v.x.0, v.y.0); // x1 y1 x3 y3
+                let z01 = _mm256_castpd256_pd128(v.z.0);
+                let z23 = _mm256_extractf128_pd::<1>(v.z.0);
+                if n > 0 {
+                    _mm_storeu_pd(dst[0], _mm256_castpd256_pd128(xy02));
+                    _mm_store_sd(dst[0].add(2), z01);
+                }
+                if n > 1 {
+                    _mm_storeu_pd(dst[1], _mm256_castpd256_pd128(xy13));
+                    _mm_storeh_pd(dst[1].add(2), z01);
+                }
+                if n > 2 {
+                    _mm_storeu_pd(dst[2], _mm256_extractf128_pd::<1>(xy02));
+                    _mm_store_sd(dst[2].add(2), z23);
+                }
+                if n > 3 {
+                    _mm_storeu_pd(dst[3], _mm256_extractf128_pd::<1>(xy13));
+                    _mm_storeh_pd(dst[3].add(2), z23);
+                }
+            }
         }
     }
 
-    impl M {
-        /// Lane-wise `if m { a } else { b }`.
+    impl Mask<F> for M {
         #[inline(always)]
-        pub fn select(self, a: F, b: F) -> F {
+        fn select(self, a: F, b: F) -> F {
             unsafe { F(_mm256_blendv_pd(b.0, a.0, self.0)) }
         }
-        /// True if any lane is set.
         #[inline(always)]
-        pub fn any(self) -> bool {
+        fn any(self) -> bool {
             unsafe { _mm256_movemask_pd(self.0) != 0 }
         }
-        /// Bit l set where lane l is set.
         #[inline(always)]
-        pub fn bits(self) -> u32 {
+        fn bits(self) -> u32 {
             unsafe { _mm256_movemask_pd(self.0) as u32 }
         }
     }
@@ -147,51 +261,195 @@ mod avx {
             unsafe { F(_mm256_xor_pd(self.0, _mm256_set1_pd(-0.0))) }
         }
     }
+}
 
-    /// Loads lane l from the three consecutive f64 at `src[l]` (a `DVec3`).
-    ///
-    /// # Safety
-    /// Each `src[l]` must point to three readable f64.
+/// Lanes in AVX-512 registers (x86_64), 8 per register, masks in mask
+/// registers. Every function here may only run inside a function compiled
+/// with `#[target_feature(enable = "avx512f")]` on a CPU that has AVX-512F
+/// (the engine selects that kernel only after run-time detection).
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{avx, Lane, Lanes, Mask, V};
+    use std::arch::x86_64::*;
+
+    const W: usize = 8;
+
+    /// One f64 per lane.
+    #[derive(Clone, Copy, Debug)]
+    pub struct F(__m512d);
+
+    /// A per-lane mask (bit l = lane l).
+    #[derive(Clone, Copy, Debug)]
+    pub struct M(__mmask8);
+
+    /// The sign bit of every lane.
     #[inline(always)]
-    pub unsafe fn load3(src: [*const f64; W]) -> super::V {
-        let a0 = _mm_loadu_pd(src[0]);
-        let a1 = _mm_loadu_pd(src[1]);
-        let a2 = _mm_loadu_pd(src[2]);
-        let a3 = _mm_loadu_pd(src[3]);
-        let t02 = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(a0), a2); // x0 y0 x2 y2
-        let t13 = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(a1), a3); // x1 y1 x3 y3
-        let z01 = _mm_loadh_pd(_mm_load_sd(src[0].add(2)), src[1].add(2));
-        let z23 = _mm_loadh_pd(_mm_load_sd(src[2].add(2)), src[3].add(2));
-        super::V {
-            x: F(_mm256_unpacklo_pd(t02, t13)),
-            y: F(_mm256_unpackhi_pd(t02, t13)),
-            z: F(_mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(z01), z23)),
+    fn sign() -> __m512i {
+        unsafe { _mm512_set1_epi64(i64::MIN) }
+    }
+
+    // SAFETY (all blocks below): AVX-512F is available, see the module comment.
+    impl Lane for F {
+        type M = M;
+        #[inline(always)]
+        fn splat(x: f64) -> F {
+            unsafe { F(_mm512_set1_pd(x)) }
+        }
+        #[inline(always)]
+        fn sqrt(self) -> F {
+            unsafe { F(_mm512_sqrt_pd(self.0)) }
+        }
+        #[inline(always)]
+        fn abs(self) -> F {
+            unsafe {
+                F(_mm512_castsi512_pd(_mm512_andnot_si512(
+                    sign(),
+                    _mm512_castpd_si512(self.0),
+                )))
+            }
+        }
+        #[inline(always)]
+        fn min(self, o: F) -> F {
+            unsafe { F(_mm512_min_pd(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn le(self, o: F) -> M {
+            unsafe { M(_mm512_cmp_pd_mask::<_CMP_LE_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn gt(self, o: F) -> M {
+            unsafe { M(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn ne(self, o: F) -> M {
+            unsafe { M(_mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn lt(self, o: F) -> M {
+            unsafe { M(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn nge(self, o: F) -> M {
+            unsafe { M(_mm512_cmp_pd_mask::<_CMP_NGE_UQ>(self.0, o.0)) }
         }
     }
 
-    /// Stores lanes `0..n` as three consecutive f64 at `dst[l]`.
-    ///
-    /// # Safety
-    /// Each `dst[l]`, l < n, must point to three writable f64.
+    /// Two 4-lane halves (lanes 0..4, 4..8) joined.
     #[inline(always)]
-    pub unsafe fn store3(v: super::V, dst: [*mut f64; W], n: usize) {
-        let xy02 = _mm256_unpacklo_pd(v.x.0, v.y.0); // x0 y0 x2 y2
-        let xy13 = _mm256_unpackhi_pd(v.x.0, v.y.0); // x1 y1 x3 y3
-        let z01 = _mm256_castpd256_pd128(v.z.0);
-        let z23 = _mm256_extractf128_pd::<1>(v.z.0);
-        _mm_storeu_pd(dst[0], _mm256_castpd256_pd128(xy02));
-        _mm_store_sd(dst[0].add(2), z01);
-        if n > 1 {
-            _mm_storeu_pd(dst[1], _mm256_castpd256_pd128(xy13));
-            _mm_storeh_pd(dst[1].add(2), z01);
+    fn join(lo: avx::F, hi: avx::F) -> F {
+        unsafe { F(_mm512_insertf64x4::<1>(_mm512_castpd256_pd512(lo.0), hi.0)) }
+    }
+
+    /// The two 4-lane halves.
+    #[inline(always)]
+    fn halves(v: F) -> (avx::F, avx::F) {
+        unsafe {
+            (
+                avx::F(_mm512_castpd512_pd256(v.0)),
+                avx::F(_mm512_extractf64x4_pd::<1>(v.0)),
+            )
         }
-        if n > 2 {
-            _mm_storeu_pd(dst[2], _mm256_extractf128_pd::<1>(xy02));
-            _mm_store_sd(dst[2].add(2), z23);
+    }
+
+    impl Lanes<W> for F {
+        #[inline(always)]
+        fn from_array(a: [f64; W]) -> F {
+            unsafe { F(_mm512_loadu_pd(a.as_ptr())) }
         }
-        if n > 3 {
-            _mm_storeu_pd(dst[3], _mm256_extractf128_pd::<1>(xy13));
-            _mm_storeh_pd(dst[3].add(2), z23);
+        #[inline(always)]
+        fn to_array(self) -> [f64; W] {
+            let mut a = [0.0; W];
+            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), self.0) };
+            a
+        }
+        #[inline(always)]
+        unsafe fn load3(src: [*const f64; W]) -> V<F> {
+            let lo = [src[0], src[1], src[2], src[3]];
+            let hi = [src[4], src[5], src[6], src[7]];
+            // SAFETY: the caller's promise, for each half
+            let (a, b) = unsafe { (avx::F::load3(lo), avx::F::load3(hi)) };
+            V {
+                x: join(a.x, b.x),
+                y: join(a.y, b.y),
+                z: join(a.z, b.z),
+            }
+        }
+        #[inline(always)]
+        unsafe fn store3(v: V<F>, dst: [*mut f64; W], n: usize) {
+            let (xl, xh) = halves(v.x);
+            let (yl, yh) = halves(v.y);
+            let (zl, zh) = halves(v.z);
+            let lo = [dst[0], dst[1], dst[2], dst[3]];
+            let hi = [dst[4], dst[5], dst[6], dst[7]];
+            // SAFETY: the caller's promise, for each half
+            unsafe {
+                avx::F::store3(
+                    V {
+                        x: xl,
+                        y: yl,
+                        z: zl,
+                    },
+                    lo,
+                    n.min(4),
+                );
+                if n > 4 {
+                    avx::F::store3(
+                        V {
+                            x: xh,
+                            y: yh,
+                            z: zh,
+                        },
+                        hi,
+                        n - 4,
+                    );
+                }
+            }
+        }
+    }
+
+    impl Mask<F> for M {
+        #[inline(always)]
+        fn select(self, a: F, b: F) -> F {
+            // blend: the second operand where the mask bit is set
+            unsafe { F(_mm512_mask_blend_pd(self.0, b.0, a.0)) }
+        }
+        #[inline(always)]
+        fn any(self) -> bool {
+            self.0 != 0
+        }
+        #[inline(always)]
+        fn bits(self) -> u32 {
+            self.0 as u32
+        }
+    }
+
+    macro_rules! binop {
+        ($tr:ident, $f:ident, $intr:ident) => {
+            impl std::ops::$tr for F {
+                type Output = F;
+                #[inline(always)]
+                fn $f(self, o: F) -> F {
+                    unsafe { F($intr(self.0, o.0)) }
+                }
+            }
+        };
+    }
+    binop!(Add, add, _mm512_add_pd);
+    binop!(Sub, sub, _mm512_sub_pd);
+    binop!(Mul, mul, _mm512_mul_pd);
+    binop!(Div, div, _mm512_div_pd);
+
+    impl std::ops::Neg for F {
+        type Output = F;
+        /// Flips the sign bit, as f64 negation.
+        #[inline(always)]
+        fn neg(self) -> F {
+            unsafe {
+                F(_mm512_castsi512_pd(_mm512_xor_si512(
+                    _mm512_castpd_si512(self.0),
+                    sign(),
+                )))
+            }
         }
     }
 }
@@ -199,7 +457,9 @@ mod avx {
 /// Lanes as plain arrays (other targets; the compiler vectorizes what it can).
 #[cfg(not(target_arch = "x86_64"))]
 mod portable {
-    use super::W;
+    use super::{Lane, Lanes, Mask, V};
+
+    const W: usize = 4;
 
     /// One f64 per lane.
     #[derive(Clone, Copy, Debug)]
@@ -219,67 +479,91 @@ mod portable {
         }};
     }
 
-    impl F {
+    impl Lane for F {
+        type M = M;
         #[inline(always)]
-        pub fn splat(x: f64) -> F {
+        fn splat(x: f64) -> F {
             F([x; W])
         }
         #[inline(always)]
-        pub fn from_array(a: [f64; W]) -> F {
-            F(a)
-        }
-        #[inline(always)]
-        pub fn sqrt(self) -> F {
+        fn sqrt(self) -> F {
             F(lanes!(i => self.0[i].sqrt()))
         }
         #[inline(always)]
-        pub fn abs(self) -> F {
+        fn abs(self) -> F {
             F(lanes!(i => self.0[i].abs()))
         }
         #[inline(always)]
-        pub fn le(self, o: F) -> M {
+        fn min(self, o: F) -> F {
+            F(lanes!(i => self.0[i].min(o.0[i])))
+        }
+        #[inline(always)]
+        fn le(self, o: F) -> M {
             M(lanes!(i => if self.0[i] <= o.0[i] { u64::MAX } else { 0 }))
         }
         #[inline(always)]
-        pub fn gt(self, o: F) -> M {
+        fn gt(self, o: F) -> M {
             M(lanes!(i => if self.0[i] > o.0[i] { u64::MAX } else { 0 }))
         }
         #[inline(always)]
-        pub fn ne(self, o: F) -> M {
+        fn ne(self, o: F) -> M {
             M(lanes!(i => if self.0[i] != o.0[i] { u64::MAX } else { 0 }))
         }
         #[inline(always)]
-        pub fn lt(self, o: F) -> M {
+        fn lt(self, o: F) -> M {
             M(lanes!(i => if self.0[i] < o.0[i] { u64::MAX } else { 0 }))
         }
         #[inline(always)]
         #[allow(clippy::neg_cmp_op_on_partial_ord)]
-        pub fn nge(self, o: F) -> M {
+        fn nge(self, o: F) -> M {
             M(lanes!(i => if !(self.0[i] >= o.0[i]) { u64::MAX } else { 0 }))
-        }
-        #[inline(always)]
-        pub fn to_array(self) -> [f64; W] {
-            self.0
-        }
-        #[inline(always)]
-        pub fn min(self, o: F) -> F {
-            F(lanes!(i => self.0[i].min(o.0[i])))
         }
     }
 
-    impl M {
+    impl Lanes<W> for F {
         #[inline(always)]
-        pub fn select(self, a: F, b: F) -> F {
+        fn from_array(a: [f64; W]) -> F {
+            F(a)
+        }
+        #[inline(always)]
+        fn to_array(self) -> [f64; W] {
+            self.0
+        }
+        #[inline(always)]
+        unsafe fn load3(src: [*const f64; W]) -> V<F> {
+            unsafe {
+                V {
+                    x: F(lanes!(l => *src[l])),
+                    y: F(lanes!(l => *src[l].add(1))),
+                    z: F(lanes!(l => *src[l].add(2))),
+                }
+            }
+        }
+        #[inline(always)]
+        unsafe fn store3(v: V<F>, dst: [*mut f64; W], n: usize) {
+            for l in 0..n.min(W) {
+                unsafe {
+                    *dst[l] = v.x.0[l];
+                    *dst[l].add(1) = v.y.0[l];
+                    *dst[l].add(2) = v.z.0[l];
+                }
+            }
+        }
+    }
+
+    impl Mask<F> for M {
+        #[inline(always)]
+        fn select(self, a: F, b: F) -> F {
             F(lanes!(i => f64::from_bits(
                 (self.0[i] & a.0[i].to_bits()) | (!self.0[i] & b.0[i].to_bits())
             )))
         }
         #[inline(always)]
-        pub fn any(self) -> bool {
+        fn any(self) -> bool {
             self.0.iter().any(|&m| m != 0)
         }
         #[inline(always)]
-        pub fn bits(self) -> u32 {
+        fn bits(self) -> u32 {
             (0..W).fold(0, |b, l| b | (((self.0[l] != 0) as u32) << l))
         }
     }
@@ -307,56 +591,19 @@ mod portable {
             F(lanes!(i => -self.0[i]))
         }
     }
-
-    /// Loads lane l from the three consecutive f64 at `src[l]` (a `DVec3`).
-    ///
-    /// # Safety
-    /// Each `src[l]` must point to three readable f64.
-    #[inline(always)]
-    pub unsafe fn load3(src: [*const f64; W]) -> super::V {
-        super::V {
-            x: F(lanes!(l => *src[l])),
-            y: F(lanes!(l => *src[l].add(1))),
-            z: F(lanes!(l => *src[l].add(2))),
-        }
-    }
-
-    /// Stores lanes `0..n` as three consecutive f64 at `dst[l]`.
-    ///
-    /// # Safety
-    /// Each `dst[l]`, l < n, must point to three writable f64.
-    #[inline(always)]
-    pub unsafe fn store3(v: super::V, dst: [*mut f64; W], n: usize) {
-        for l in 0..n.min(W) {
-            *dst[l] = v.x.0[l];
-            *dst[l].add(1) = v.y.0[l];
-            *dst[l].add(2) = v.z.0[l];
-        }
-    }
-}
-
-impl M {
-    #[inline(always)]
-    pub fn select3(self, a: V, b: V) -> V {
-        V {
-            x: self.select(a.x, b.x),
-            y: self.select(a.y, b.y),
-            z: self.select(a.z, b.z),
-        }
-    }
 }
 
 /// A 3-vector per lane.
 #[derive(Clone, Copy, Debug)]
-pub struct V {
+pub struct V<F> {
     pub x: F,
     pub y: F,
     pub z: F,
 }
 
-impl V {
+impl<F: Lane> V<F> {
     #[inline(always)]
-    pub fn zero() -> V {
+    pub fn zero() -> Self {
         V {
             x: F::splat(0.0),
             y: F::splat(0.0),
@@ -365,12 +612,12 @@ impl V {
     }
     /// glam `DVec3::dot`.
     #[inline(always)]
-    pub fn dot(self, r: V) -> F {
+    pub fn dot(self, r: Self) -> F {
         (self.x * r.x) + (self.y * r.y) + (self.z * r.z)
     }
     /// glam `DVec3::cross`.
     #[inline(always)]
-    pub fn cross(self, r: V) -> V {
+    pub fn cross(self, r: Self) -> Self {
         V {
             x: self.y * r.z - r.y * self.z,
             y: self.z * r.x - r.z * self.x,
@@ -384,7 +631,7 @@ impl V {
     }
     /// glam `f64 * DVec3` (`s * v`).
     #[inline(always)]
-    pub fn scaled(s: F, v: V) -> V {
+    pub fn scaled(s: F, v: Self) -> Self {
         V {
             x: s * v.x,
             y: s * v.y,
@@ -393,7 +640,7 @@ impl V {
     }
     /// glam `DVec3 * f64` (`v * s`).
     #[inline(always)]
-    pub fn mul_s(self, s: F) -> V {
+    pub fn mul_s(self, s: F) -> Self {
         V {
             x: self.x * s,
             y: self.y * s,
@@ -402,7 +649,7 @@ impl V {
     }
     /// glam `DVec3 / f64`.
     #[inline(always)]
-    pub fn div_s(self, s: F) -> V {
+    pub fn div_s(self, s: F) -> Self {
         V {
             x: self.x / s,
             y: self.y / s,
@@ -411,10 +658,10 @@ impl V {
     }
 }
 
-impl std::ops::Add for V {
-    type Output = V;
+impl<F: Lane> std::ops::Add for V<F> {
+    type Output = Self;
     #[inline(always)]
-    fn add(self, o: V) -> V {
+    fn add(self, o: Self) -> Self {
         V {
             x: self.x + o.x,
             y: self.y + o.y,
@@ -422,10 +669,10 @@ impl std::ops::Add for V {
         }
     }
 }
-impl std::ops::Sub for V {
-    type Output = V;
+impl<F: Lane> std::ops::Sub for V<F> {
+    type Output = Self;
     #[inline(always)]
-    fn sub(self, o: V) -> V {
+    fn sub(self, o: Self) -> Self {
         V {
             x: self.x - o.x,
             y: self.y - o.y,
@@ -433,10 +680,10 @@ impl std::ops::Sub for V {
         }
     }
 }
-impl std::ops::Neg for V {
-    type Output = V;
+impl<F: Lane> std::ops::Neg for V<F> {
+    type Output = Self;
     #[inline(always)]
-    fn neg(self) -> V {
+    fn neg(self) -> Self {
         V {
             x: -self.x,
             y: -self.y,
@@ -447,28 +694,28 @@ impl std::ops::Neg for V {
 
 /// [`super::ContactKinematics`] per lane, for particle pairs (`pair = true`).
 #[derive(Clone, Copy, Debug)]
-pub struct KinLanes {
-    pub n: V,
+pub struct KinLanes<F> {
+    pub n: V<F>,
     pub r_pi: F,
     pub delta: F,
     pub d_eff: F,
     pub v_n: F,
-    pub v_t: V,
-    pub dv: V,
-    pub w_rel: V,
+    pub v_t: V<F>,
+    pub dv: V<F>,
+    pub w_rel: V<F>,
 }
 
 /// The three springs per lane.
 #[derive(Clone, Copy, Debug)]
-pub struct HistLanes {
-    pub sliding: V,
-    pub rolling: V,
-    pub torsion: V,
+pub struct HistLanes<F> {
+    pub sliding: V<F>,
+    pub rolling: V<F>,
+    pub torsion: V<F>,
 }
 
 /// [`super::coulomb`] per lane.
 #[inline(always)]
-fn coulomb(f_trial: V, spring: &mut V, k: F, gamma: F, v: V, limit: F) -> V {
+fn coulomb<F: Lane>(f_trial: V<F>, spring: &mut V<F>, k: F, gamma: F, v: V<F>, limit: F) -> V<F> {
     let f2 = f_trial.length_squared();
     let stick = f2.le(limit * limit);
     let f_slip = f_trial.mul_s(limit / f2.sqrt());
@@ -479,7 +726,13 @@ fn coulomb(f_trial: V, spring: &mut V, k: F, gamma: F, v: V, limit: F) -> V {
 
 /// [`super::sliding::force`] per lane (pair contacts).
 #[inline(always)]
-fn sliding(p: &ContactParams, kin: &KinLanes, spring: &mut V, fn_abs: F, dt: F) -> V {
+fn sliding<F: Lane>(
+    p: &ContactParams,
+    kin: &KinLanes<F>,
+    spring: &mut V<F>,
+    fn_abs: F,
+    dt: F,
+) -> V<F> {
     let u = kin.v_t - V::scaled(spring.dot(kin.dv) / kin.r_pi, kin.n);
     *spring = *spring + u.mul_s(dt);
     let k_s = F::splat(p.k_s);
@@ -497,7 +750,13 @@ fn sliding(p: &ContactParams, kin: &KinLanes, spring: &mut V, fn_abs: F, dt: F) 
 
 /// [`super::luding2008_rolling::couple`] per lane (pair contacts).
 #[inline(always)]
-fn rolling(p: &ContactParams, kin: &KinLanes, spring: &mut V, fn_abs: F, dt: F) -> V {
+fn rolling<F: Lane>(
+    p: &ContactParams,
+    kin: &KinLanes<F>,
+    spring: &mut V<F>,
+    fn_abs: F,
+    dt: F,
+) -> V<F> {
     let v_r = V::scaled(-kin.d_eff, kin.n.cross(kin.w_rel));
     let u = v_r - V::scaled(spring.dot(kin.dv) / kin.r_pi, kin.n);
     *spring = *spring + u.mul_s(dt);
@@ -510,7 +769,13 @@ fn rolling(p: &ContactParams, kin: &KinLanes, spring: &mut V, fn_abs: F, dt: F) 
 
 /// [`super::luding2008_torsion::couple`] per lane.
 #[inline(always)]
-fn torsion(p: &ContactParams, kin: &KinLanes, spring: &mut V, fn_abs: F, dt: F) -> V {
+fn torsion<F: Lane>(
+    p: &ContactParams,
+    kin: &KinLanes<F>,
+    spring: &mut V<F>,
+    fn_abs: F,
+    dt: F,
+) -> V<F> {
     let v_o = V::scaled(kin.d_eff * kin.n.dot(kin.w_rel), kin.n);
     *spring = V::scaled((*spring + v_o.mul_s(dt)).dot(kin.n), kin.n);
     let k_t = F::splat(p.k_t);
@@ -523,7 +788,12 @@ fn torsion(p: &ContactParams, kin: &KinLanes, spring: &mut V, fn_abs: F, dt: F) 
 /// [`super::evaluate`] per lane: returns (force on P, couple on P) and
 /// updates the springs.
 #[inline(always)]
-pub fn evaluate(p: &ContactParams, kin: &KinLanes, hist: &mut HistLanes, dt: f64) -> (V, V) {
+pub fn evaluate<F: Lane>(
+    p: &ContactParams,
+    kin: &KinLanes<F>,
+    hist: &mut HistLanes<F>,
+    dt: f64,
+) -> (V<F>, V<F>) {
     let dt = F::splat(dt);
     // normal::force
     let f_n = F::splat(p.k_n) * kin.delta - F::splat(p.gamma_n) * kin.v_n;

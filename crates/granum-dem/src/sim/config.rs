@@ -36,11 +36,19 @@ pub struct SimConfig {
     /// parameter set). Bit-identical to the one-pair-at-a-time kernel; off is
     /// for testing that.
     pub simd: bool,
+    /// With `simd`: use the 8-lane AVX-512 kernel where the CPU has AVX-512F
+    /// (else the 4-lane AVX2 kernel). Bit-identical either way. Off by
+    /// default: on the AMD EPYC (AVX-512F) we measure on, 8 lanes ran at
+    /// 0.90-0.96 of the speed of 4 on the reference cell; the kernel is
+    /// bound by loading each contact's springs and its particles' velocities
+    /// from memory, not by arithmetic (docs/performance-log.md).
+    pub avx512: bool,
 }
 
 impl SimConfig {
     /// Settings for time step `dt` in `domain`, everything else at its default:
-    /// no gravity, skin 0.1, one thread, spatial sorting and SIMD lanes on,
+    /// no gravity, skin 0.1, one thread, spatial sorting and SIMD lanes on
+    /// (4 lanes: AVX-512 off),
     /// a step above t_c/5 refused, both overlap limits 0.5.
     pub fn new(dt: f64, domain: Domain) -> Self {
         Self {
@@ -54,6 +62,7 @@ impl SimConfig {
             max_overlap_fraction: 0.5,
             max_overlap_fraction_fixed: 0.5,
             simd: true,
+            avx512: false,
         }
     }
 }
@@ -70,22 +79,43 @@ pub enum KernelKind {
     /// The lane kernel compiled with AVX2 (4 f64 per register).
     #[cfg(target_arch = "x86_64")]
     LanesAvx2,
+    /// The lane kernel compiled with AVX-512F (8 f64 per register).
+    #[cfg(target_arch = "x86_64")]
+    LanesAvx512,
 }
 
 impl KernelKind {
-    /// The fastest lane kernel this CPU runs (the scalar kernel on x86_64
-    /// without AVX2).
-    pub(super) fn best_lanes() -> Self {
+    /// The widest lane kernel this CPU runs, AVX-512 only if `avx512` (the
+    /// scalar kernel on x86_64 without AVX2).
+    pub(super) fn best_lanes(avx512: bool) -> Self {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx2") {
+            if avx512 && std::arch::is_x86_feature_detected!("avx512f") {
+                KernelKind::LanesAvx512
+            } else if std::arch::is_x86_feature_detected!("avx2") {
                 KernelKind::LanesAvx2
             } else {
                 KernelKind::Scalar
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
-        KernelKind::Lanes
+        {
+            let _ = avx512;
+            KernelKind::Lanes
+        }
+    }
+
+    /// A short name for reports: `scalar`, `lanes`, `avx2`, `avx512`.
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelKind::Scalar => "scalar",
+            #[cfg(not(target_arch = "x86_64"))]
+            KernelKind::Lanes => "lanes",
+            #[cfg(target_arch = "x86_64")]
+            KernelKind::LanesAvx2 => "avx2",
+            #[cfg(target_arch = "x86_64")]
+            KernelKind::LanesAvx512 => "avx512",
+        }
     }
 }
 

@@ -5,10 +5,10 @@
 
 use super::config::KernelKind;
 use super::kernel::{pair_range, wall_kernel, PairInputs, PairOut, WallSlot};
-#[cfg(target_arch = "x86_64")]
-use super::lanes::lanes_range_avx2;
 #[cfg(not(target_arch = "x86_64"))]
 use super::lanes::lanes_range_plain;
+#[cfg(target_arch = "x86_64")]
+use super::lanes::{lanes_range_avx2, lanes_range_avx512};
 use super::parallel::{chunk_len, chunks, Shared, PAIR_CHUNK, PARTICLE_CHUNK};
 use super::store::Simulation;
 use crate::particles::{Kind, Particles};
@@ -92,6 +92,11 @@ impl Simulation {
                     // SAFETY: chosen only where the CPU has AVX2
                     (Some(par), KernelKind::LanesAvx2) => unsafe {
                         lanes_range_avx2(&inp, par, pr, t, h, o, c)
+                    },
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: chosen only where the CPU has AVX-512F
+                    (Some(par), KernelKind::LanesAvx512) => unsafe {
+                        lanes_range_avx512(&inp, par, pr, t, h, o, c)
                     },
                     #[cfg(not(target_arch = "x86_64"))]
                     (Some(par), KernelKind::Lanes) => lanes_range_plain(&inp, par, pr, t, h, o, c),

@@ -1,31 +1,36 @@
 //! The lane driver of the pair kernel, used when every species pair has the
 //! same parameters: per range of slots, a distance pass that compacts the
-//! touching pairs, then the contact law on [`W`] of them at a time in SIMD
-//! lanes ([`crate::law::lanes`]). It does the same operations as the scalar
-//! kernel, so it gives the same bits.
+//! touching pairs, then the contact law on `W` of them at a time in SIMD
+//! lanes ([`crate::law::lanes`]: 4 per AVX2 register, 8 per AVX-512
+//! register). It does the same operations as the scalar kernel, so it gives
+//! the same bits whatever the width.
 
 use super::kernel::{PairInputs, PairOut};
-use crate::law::lanes::W;
+use crate::law::lanes::{HistLanes, KinLanes, Lanes, Mask, MAX_W, V};
 use crate::law::{self, History};
 use glam::DVec3;
 
 /// Pairs per sub-range of the two-pass lane kernel (its buffers stay in L1).
 const SUB: usize = 256;
 
+/// Entries of a [`Touching`] buffer: a sub-range plus the padding of its
+/// last batch.
+const BUF: usize = SUB + MAX_W;
+
 /// The touching pairs of a sub-range, found by the distance pass (struct of
-/// arrays, so that a batch of [`W`] is read with vector loads).
+/// arrays, so that a batch of `W` is read with vector loads).
 struct Touching {
-    slot: [usize; SUB + W],
-    a: [usize; SUB + W],
-    b: [usize; SUB + W],
-    bx: [f64; SUB + W],
-    by: [f64; SUB + W],
-    bz: [f64; SUB + W],
-    r2: [f64; SUB + W],
+    slot: [usize; BUF],
+    a: [usize; BUF],
+    b: [usize; BUF],
+    bx: [f64; BUF],
+    by: [f64; BUF],
+    bz: [f64; BUF],
+    r2: [f64; BUF],
 }
 
-/// One batch of [`W`] touching pairs (entries `g..g + W` of a [`Touching`]).
-struct Batch<'a> {
+/// One batch of `W` touching pairs (entries `g..g + W` of a [`Touching`]).
+struct Batch<'a, const W: usize> {
     /// Lanes to store (the others are padding).
     n: usize,
     slot: &'a [usize; W],
@@ -52,7 +57,25 @@ pub(super) unsafe fn lanes_range_avx2(
     out: &mut [PairOut],
     couple: &mut [DVec3],
 ) -> bool {
-    lanes_range(inp, par, pairs, touching, hist, out, couple)
+    lanes_range::<law::lanes::Avx2, 4>(inp, par, pairs, touching, hist, out, couple)
+}
+
+/// [`lanes_range`] compiled with AVX-512F, 8 lanes.
+///
+/// # Safety
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+pub(super) unsafe fn lanes_range_avx512(
+    inp: &PairInputs,
+    par: &crate::species::ContactParams,
+    pairs: &[[u32; 2]],
+    touching: &mut [bool],
+    hist: &mut [History],
+    out: &mut [PairOut],
+    couple: &mut [DVec3],
+) -> bool {
+    lanes_range::<law::lanes::Avx512, 8>(inp, par, pairs, touching, hist, out, couple)
 }
 
 /// [`lanes_range`] with portable lanes.
@@ -66,15 +89,15 @@ pub(super) fn lanes_range_plain(
     out: &mut [PairOut],
     couple: &mut [DVec3],
 ) -> bool {
-    lanes_range(inp, par, pairs, touching, hist, out, couple)
+    lanes_range::<law::lanes::Portable, 4>(inp, par, pairs, touching, hist, out, couple)
 }
 
 /// Like [`pair_range`](super::kernel::pair_range) with one parameter set:
-/// the distance test per pair, then the touching pairs [`W`] at a time
-/// through [`law::lanes`]. Same results, bit for bit, as the scalar
-/// `pair_kernel`.
+/// the distance test per pair, then the touching pairs `W` at a time
+/// through [`law::lanes`] with lane type `F`. Same results, bit for bit, as
+/// the scalar `pair_kernel`.
 #[inline(always)]
-fn lanes_range(
+fn lanes_range<F: Lanes<W>, const W: usize>(
     inp: &PairInputs,
     par: &crate::species::ContactParams,
     pairs: &[[u32; 2]],
@@ -92,13 +115,13 @@ fn lanes_range(
     let (img_len, img_half) = inp.img.parts();
     let mut flag = false;
     let mut buf = Touching {
-        slot: [0; SUB + W],
-        a: [0; SUB + W],
-        b: [0; SUB + W],
-        bx: [0.0; SUB + W],
-        by: [0.0; SUB + W],
-        bz: [0.0; SUB + W],
-        r2: [0.0; SUB + W],
+        slot: [0; BUF],
+        a: [0; BUF],
+        b: [0; BUF],
+        bx: [0.0; BUF],
+        by: [0.0; BUF],
+        bz: [0.0; BUF],
+        r2: [0.0; BUF],
     };
     let mut lo = 0;
     while lo < pairs.len() {
@@ -107,10 +130,9 @@ fn lanes_range(
         // without a branch
         let mut cnt = 0;
         let mut j = lo;
-        // four pairs at a time: the same operations as `MinImage::apply`,
+        // W pairs at a time: the same operations as `MinImage::apply`,
         // `length_squared` and the test below, per lane
         while j + W <= hi {
-            use law::lanes::{F, V};
             let ia: [usize; W] = std::array::from_fn(|l| pairs[j + l][0] as usize);
             let ib: [usize; W] = std::array::from_fn(|l| pairs[j + l][1] as usize);
             assert!(ia.iter().chain(&ib).all(|&k| k < np));
@@ -119,8 +141,8 @@ fn lanes_range(
                 let p3 = |k: usize| inp.pos.as_ptr().add(k) as *const f64;
                 let r = |k: usize| *inp.radius.get_unchecked(k);
                 (
-                    law::lanes::load3(ia.map(p3)),
-                    law::lanes::load3(ib.map(p3)),
+                    F::load3(ia.map(p3)),
+                    F::load3(ib.map(p3)),
                     F::from_array(ia.map(r)),
                     F::from_array(ib.map(r)),
                 )
@@ -209,7 +231,7 @@ fn lanes_range(
         let mut g = 0;
         while g < cnt {
             #[inline(always)]
-            fn win<T>(x: &[T; SUB + W], g: usize) -> &[T; W] {
+            fn win<T, const W: usize>(x: &[T; BUF], g: usize) -> &[T; W] {
                 x[g..g + W].try_into().unwrap()
             }
             let w = |x| win(x, g);
@@ -225,7 +247,7 @@ fn lanes_range(
                 r2: wf(&buf.r2),
             };
             // SAFETY: see the assertions above
-            flag |= unsafe { lanes_batch(inp, par, &bt, hist, out, couple) };
+            flag |= unsafe { lanes_batch::<F, W>(inp, par, &bt, hist, out, couple) };
             g += W;
         }
         lo = hi;
@@ -240,32 +262,35 @@ fn lanes_range(
 /// The scalar `pair_kernel` for the touching pairs of a batch, one per lane;
 /// stores lanes `0..bt.n`.
 #[inline(always)]
-unsafe fn lanes_batch(
+unsafe fn lanes_batch<F: Lanes<W>, const W: usize>(
     inp: &PairInputs,
     par: &crate::species::ContactParams,
-    bt: &Batch,
+    bt: &Batch<W>,
     hist: &mut [History],
     out: &mut [PairOut],
     couple: &mut [DVec3],
 ) -> bool {
-    use law::lanes::{HistLanes, KinLanes, F, V};
     /// `DVec3` is three consecutive f64 (`repr(C)`).
     #[inline(always)]
     fn f64s(v: &DVec3) -> *const f64 {
         v as *const DVec3 as *const f64
     }
+    /// # Safety
+    /// Every `idx[l]` below `v.len()`.
     #[inline(always)]
-    unsafe fn load3(v: &[DVec3], idx: &[usize; W]) -> V {
-        let e = |l: usize| f64s(v.get_unchecked(idx[l]));
-        law::lanes::load3([e(0), e(1), e(2), e(3)])
+    unsafe fn load3<F: Lanes<W>, const W: usize>(v: &[DVec3], idx: &[usize; W]) -> V<F> {
+        // SAFETY: the caller's promise
+        unsafe { F::load3(std::array::from_fn(|l| f64s(v.get_unchecked(idx[l])))) }
     }
+    /// # Safety
+    /// Every `idx[l]` below `v.len()`.
     #[inline(always)]
-    unsafe fn load1(v: &[f64], idx: &[usize; W]) -> F {
-        let e = |l: usize| *v.get_unchecked(idx[l]);
-        F::from_array([e(0), e(1), e(2), e(3)])
+    unsafe fn load1<F: Lanes<W>, const W: usize>(v: &[f64], idx: &[usize; W]) -> F {
+        // SAFETY: the caller's promise
+        F::from_array(std::array::from_fn(|l| unsafe { *v.get_unchecked(idx[l]) }))
     }
-    let ra = load1(inp.radius, bt.a);
-    let rb = load1(inp.radius, bt.b);
+    let ra: F = load1(inp.radius, bt.a);
+    let rb: F = load1(inp.radius, bt.b);
     let branch = V {
         x: F::from_array(*bt.bx),
         y: F::from_array(*bt.by),
@@ -278,8 +303,8 @@ unsafe fn lanes_batch(
     let half = F::splat(0.5);
     let l_p = V::scaled(-(ra - half * delta), n);
     let l_i = V::scaled(rb - half * delta, n);
-    let (va, vb) = (load3(inp.vel, bt.a), load3(inp.vel, bt.b));
-    let (wa, wb) = (load3(inp.omega, bt.a), load3(inp.omega, bt.b));
+    let (va, vb): (V<F>, V<F>) = (load3(inp.vel, bt.a), load3(inp.vel, bt.b));
+    let (wa, wb): (V<F>, V<F>) = (load3(inp.omega, bt.a), load3(inp.omega, bt.b));
     let v_rel = (va + wa.cross(l_p)) - (vb + wb.cross(l_i));
     let v_n = v_rel.dot(n);
     let kin = KinLanes {
@@ -293,16 +318,11 @@ unsafe fn lanes_batch(
         w_rel: wa - wb,
     };
     let mut h = {
-        let hs: [&History; W] = [
-            hist.get_unchecked(bt.slot[0]),
-            hist.get_unchecked(bt.slot[1]),
-            hist.get_unchecked(bt.slot[2]),
-            hist.get_unchecked(bt.slot[3]),
-        ];
+        let hs: [&History; W] = std::array::from_fn(|l| unsafe { hist.get_unchecked(bt.slot[l]) });
         HistLanes {
-            sliding: law::lanes::load3(hs.map(|h| f64s(&h.sliding))),
-            rolling: law::lanes::load3(hs.map(|h| f64s(&h.rolling))),
-            torsion: law::lanes::load3(hs.map(|h| f64s(&h.torsion))),
+            sliding: F::load3(hs.map(|h| f64s(&h.sliding))),
+            rolling: F::load3(hs.map(|h| f64s(&h.rolling))),
+            torsion: F::load3(hs.map(|h| f64s(&h.torsion))),
         }
     };
     let (force, cpl) = law::lanes::evaluate(par, &kin, &mut h, inp.dt);
@@ -311,20 +331,20 @@ unsafe fn lanes_batch(
     let flag = (delta / ra.min(rb)).gt(F::splat(inp.lim_min)).any();
     // lanes 0..n to the slots (pointers to lanes >= n are never written)
     let slot = |l: usize| bt.slot[l];
-    let dst = |f: &dyn Fn(usize) -> *mut f64| [f(0), f(1), f(2), f(3)];
+    let dst = |f: &dyn Fn(usize) -> *mut f64| -> [*mut f64; W] { std::array::from_fn(f) };
     let outp = out.as_mut_ptr();
     let cplp = couple.as_mut_ptr();
     let histp = hist.as_mut_ptr();
     let n = bt.n;
     use std::ptr::addr_of_mut;
     let f3 = |p: *mut DVec3| p as *mut f64;
-    law::lanes::store3(force, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).f))), n);
-    law::lanes::store3(tp, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).tp))), n);
-    law::lanes::store3(ti, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).ti))), n);
-    law::lanes::store3(cpl, dst(&|l| f3(cplp.add(slot(l)))), n);
+    F::store3(force, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).f))), n);
+    F::store3(tp, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).tp))), n);
+    F::store3(ti, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).ti))), n);
+    F::store3(cpl, dst(&|l| f3(cplp.add(slot(l)))), n);
     let hp = |l: usize| histp.add(slot(l));
-    law::lanes::store3(h.sliding, dst(&|l| f3(addr_of_mut!((*hp(l)).sliding))), n);
-    law::lanes::store3(h.rolling, dst(&|l| f3(addr_of_mut!((*hp(l)).rolling))), n);
-    law::lanes::store3(h.torsion, dst(&|l| f3(addr_of_mut!((*hp(l)).torsion))), n);
+    F::store3(h.sliding, dst(&|l| f3(addr_of_mut!((*hp(l)).sliding))), n);
+    F::store3(h.rolling, dst(&|l| f3(addr_of_mut!((*hp(l)).rolling))), n);
+    F::store3(h.torsion, dst(&|l| f3(addr_of_mut!((*hp(l)).torsion))), n);
     flag
 }

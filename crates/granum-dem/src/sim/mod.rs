@@ -147,7 +147,7 @@ impl Simulation {
         let nw = walls.len();
         let uniform = uniform_params(&species);
         let kernel = match (&uniform, cfg.simd) {
-            (Some(_), true) => KernelKind::best_lanes(),
+            (Some(_), true) => KernelKind::best_lanes(cfg.avx512),
             _ => KernelKind::Scalar,
         };
         let mut sim = Self {
@@ -304,7 +304,8 @@ impl Simulation {
     }
     /// The pair kernel every force pass dispatches to: the lane kernel when
     /// all species pairs share one parameter set and `SimConfig::simd` is on
-    /// (AVX2 on x86_64 where the CPU has it), else the scalar kernel.
+    /// (on x86_64: AVX-512 where the CPU has it and `SimConfig::avx512` is
+    /// on, else AVX2 where it has that), else the scalar kernel.
     pub fn pair_kernel(&self) -> KernelKind {
         self.kernel
     }
