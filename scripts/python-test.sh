@@ -4,10 +4,13 @@
 #
 #   1. a virtual environment under the cargo target directory
 #      ($CARGO_TARGET_DIR, else target/): <target>/python-venv
-#   2. pip installs the pinned build and test tools (maturin, pytest, numpy)
-#   3. maturin builds the release wheel into <target>/wheels
-#   4. pip installs that wheel into the environment
-#   5. pytest runs crates/granum-py/tests against the installed wheel
+#   2. pip installs the pinned build and test tools (maturin, pytest, numpy,
+#      abi3audit)
+#   3. maturin builds the release wheel into <target>/wheels: one abi3 wheel
+#      (CPython's stable ABI) for every CPython >= 3.11
+#   4. abi3audit checks that the extension uses the stable ABI only
+#   5. pip installs that wheel into the environment
+#   6. pytest runs crates/granum-py/tests against the installed wheel
 #
 # Needs python3 (>= 3.11, with the venv module), a Rust toolchain and the
 # package index. Environment: PYTHON (interpreter, default python3),
@@ -18,6 +21,7 @@ cd "$(dirname "$0")/.."
 MATURIN_VERSION=1.16.0
 PYTEST_VERSION=9.2.0
 NUMPY_VERSION=2.4.6
+ABI3AUDIT_VERSION=0.0.26
 
 PYTHON="${PYTHON:-python3}"
 TARGET="${CARGO_TARGET_DIR:-$PWD/target}"
@@ -33,9 +37,10 @@ fi
 PY="$VENV/bin/python"
 "$PY" -c 'import sys; assert sys.version_info >= (3, 11), sys.version'
 
-step "pip install maturin==$MATURIN_VERSION pytest==$PYTEST_VERSION numpy==$NUMPY_VERSION"
+step "pip install maturin==$MATURIN_VERSION pytest==$PYTEST_VERSION numpy==$NUMPY_VERSION abi3audit==$ABI3AUDIT_VERSION"
 "$PY" -m pip install --quiet --disable-pip-version-check \
-    "maturin==$MATURIN_VERSION" "pytest==$PYTEST_VERSION" "numpy==$NUMPY_VERSION"
+    "maturin==$MATURIN_VERSION" "pytest==$PYTEST_VERSION" "numpy==$NUMPY_VERSION" \
+    "abi3audit==$ABI3AUDIT_VERSION"
 
 step "maturin build --release"
 rm -f "$WHEELS"/granum-*.whl
@@ -44,6 +49,9 @@ t0=$(date +%s)
     --manifest-path crates/granum-py/Cargo.toml --out "$WHEELS"
 t1=$(date +%s)
 echo "wheel built in $((t1 - t0)) s" >&2
+
+step "abi3audit: the extension uses CPython's stable ABI only"
+"$VENV/bin/abi3audit" --strict --summary "$WHEELS"/granum-*-abi3-*.whl
 
 step "pip install the wheel"
 "$PY" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps \
