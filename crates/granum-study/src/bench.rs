@@ -42,6 +42,12 @@ pub enum BenchError {
     /// A benchmark thread panicked.
     #[error("a benchmark job panicked")]
     Panicked,
+    /// Frames could not be written in another code's format.
+    #[error(transparent)]
+    Export(#[from] crate::export::ExportError),
+    /// Frames could not be read back or coarse-grained.
+    #[error(transparent)]
+    Foreign(#[from] crate::foreign::ForeignError),
 }
 
 /// The cost of on-the-fly coarse graining relative to the simulation.

@@ -7,11 +7,13 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod bench_ingest;
 pub mod campaign;
 pub mod cell;
 pub mod cgrun;
 pub mod checkpoint;
 pub mod convert;
+pub mod export;
 pub mod fields_out;
 pub mod findings;
 pub mod fit;

@@ -419,6 +419,11 @@ pub enum BenchCmd {
     Point(PointBenchArgs),
     /// The reference case of bench/lammps/README.md, read from a LAMMPS data file.
     Cell(CellBenchArgs),
+    /// Coarse graining from each input source on the same frames of the
+    /// reference case: granum's own samples, a LAMMPS dump, MercuryDPM files
+    /// and plain CSV, with frames/s and the largest difference to granum's own
+    /// fields.
+    Ingest(IngestBenchArgs),
 }
 
 /// `granum bench engine`.
@@ -481,6 +486,29 @@ pub struct PointBenchArgs {
     /// Verlet skin (default: the cell's).
     #[arg(long)]
     pub skin: Option<f64>,
+}
+
+/// `granum bench ingest`.
+#[derive(Args)]
+pub struct IngestBenchArgs {
+    /// LAMMPS write_data file (atom style sphere; type 2 = fixed wall).
+    #[arg(long)]
+    pub lammps_data: PathBuf,
+    /// Frames written and read back.
+    #[arg(long, default_value_t = 8)]
+    pub frames: usize,
+    /// Steps between frames.
+    #[arg(long, default_value_t = 50)]
+    pub every: u64,
+    /// Steps before the first frame.
+    #[arg(long, default_value_t = 200)]
+    pub warmup: u64,
+    /// Kernel width w.
+    #[arg(long, default_value_t = 1.0)]
+    pub width: f64,
+    /// Where the frames are written (kept); default a temporary directory.
+    #[arg(long)]
+    pub dir: Option<PathBuf>,
 }
 
 /// `granum bench cell`.

@@ -1,6 +1,6 @@
 //! `granum bench`: speed measurements (never part of the test suite).
 
-use crate::args::{BenchCmd, CellBenchArgs, CgBenchArgs, EngineBenchArgs};
+use crate::args::{BenchCmd, CellBenchArgs, CgBenchArgs, EngineBenchArgs, IngestBenchArgs};
 use anyhow::{Context, Result};
 use granum_io::lammps::LammpsData;
 use std::path::Path;
@@ -12,6 +12,7 @@ pub fn bench(cmd: BenchCmd) -> Result<()> {
         BenchCmd::Cg(a) => cg(a),
         BenchCmd::Point(a) => crate::cmd_bench_point::bench_point(a),
         BenchCmd::Cell(a) => cell(a),
+        BenchCmd::Ingest(a) => ingest(a),
     }
 }
 
@@ -95,6 +96,42 @@ fn cell(a: CellBenchArgs) -> Result<()> {
             r.peak_bytes_per_particle
         );
         }
+    }
+    Ok(())
+}
+
+fn ingest(a: IngestBenchArgs) -> Result<()> {
+    let data = read_data(&a.lammps_data)?;
+    let tmp;
+    let dir = match &a.dir {
+        Some(d) => d.clone(),
+        None => {
+            tmp = tempfile::tempdir().context("creating a scratch directory")?;
+            tmp.path().to_path_buf()
+        }
+    };
+    eprintln!(
+        "bench ingest: {} frames every {} steps after {} into {}",
+        a.frames,
+        a.every,
+        a.warmup,
+        dir.display()
+    );
+    let rates = granum_study::bench_ingest::ingest_rates(
+        &data, a.frames, a.every, a.warmup, a.width, &dir,
+    )?;
+    for r in rates {
+        println!(
+            "{:<8} {} frames, {:.3} s: {:.2} frames/s, {:.1} MB ({:.1} MB/s); largest difference to granum's own fields {:.2e} (relative, in {})",
+            r.source,
+            r.frames,
+            r.seconds,
+            r.frames_per_s(),
+            r.bytes as f64 / 1e6,
+            r.bytes as f64 / 1e6 / r.seconds.max(1e-12),
+            r.max_rel_diff,
+            r.worst_field
+        );
     }
     Ok(())
 }
