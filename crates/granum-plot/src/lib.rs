@@ -346,6 +346,18 @@ impl StudyReport {
     }
 }
 
+/// Names the reference point goes by (A_0.5 = B_0 = C_0 = F_0).
+pub const REFERENCE_NAMES: [&str; 4] = ["A_0.5", "B_0", "C_0", "F_0"];
+
+/// The run Fig. 3 shows when it is not the reference point.
+fn fig3_other_run(report: &StudyReport) -> Option<&str> {
+    report
+        .strain_rate_map
+        .as_ref()
+        .map(|m| m.name.as_str())
+        .filter(|n| !n.is_empty() && !REFERENCE_NAMES.contains(n))
+}
+
 /// The figures of the study, numbered as in the paper.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Figure {
@@ -404,6 +416,29 @@ impl Figure {
             Figure::Fig6 => "Fig. 6: maximum skew stress against the varied resistance",
             Figure::Fig7 => "Fig. 7: maximum skew stress against shear band width",
             Figure::BandTime => "Band wander: band centre and width against time, block by block",
+        }
+    }
+
+    /// The title of this figure as drawn for `report`: Fig. 3 names the run
+    /// it shows when that is not the reference point.
+    pub fn title_for(self, report: &StudyReport) -> String {
+        match (self, fig3_other_run(report)) {
+            (Figure::Fig3, Some(name)) => format!("Fig. 3: normalised strain rate, run {name}"),
+            _ => self.title().to_string(),
+        }
+    }
+
+    /// The caption of this figure for `report` (see [`Figure::title_for`]).
+    pub fn caption_for(self, report: &StudyReport) -> String {
+        match (self, fig3_other_run(report)) {
+            (Figure::Fig3, Some(name)) => format!(
+                "Normalised strain rate ĝ = ∂xVy / max_x ∂xVy over the x-z plane for run \
+                 {name}: the reference point (μₛ = 0.5, μᵣ = μₜ = 0) has no coarse-grained \
+                 fields in this study directory. The solid line is the ĝ = 0.6 contour that \
+                 bounds the shear band; dashed lines mark the z window over which S/d and \
+                 the profiles are averaged."
+            ),
+            _ => self.caption().to_string(),
         }
     }
 

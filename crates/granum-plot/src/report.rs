@@ -233,7 +233,7 @@ pub fn html_report(report: &StudyReport, figures: &[(Figure, &[u8])]) -> String 
                 let _ = writeln!(
                     o,
                     "<img alt=\"{}\" src=\"data:image/png;base64,{}\">",
-                    esc(fig.title()),
+                    esc(&fig.title_for(report)),
                     base64_encode(bytes)
                 );
             }
@@ -241,15 +241,15 @@ pub fn html_report(report: &StudyReport, figures: &[(Figure, &[u8])]) -> String 
                 let _ = writeln!(
                     o,
                     "<p class=\"missing\">{} was not rendered.</p>",
-                    esc(fig.title())
+                    esc(&fig.title_for(report))
                 );
             }
         }
         let _ = writeln!(
             o,
             "<figcaption><b>{}</b> {}</figcaption>\n</figure>",
-            esc(fig.title()),
-            esc(fig.caption())
+            esc(&fig.title_for(report)),
+            esc(&fig.caption_for(report))
         );
     }
 
@@ -367,16 +367,21 @@ pub fn markdown_report(report: &StudyReport, figures: &[FigureLink]) -> String {
     for fig in Figure::ALL {
         match figures.iter().find(|l| l.figure == fig) {
             Some(link) => {
-                let _ = writeln!(o, "![{}]({})\n", fig.title(), link.png);
+                let _ = writeln!(o, "![{}]({})\n", fig.title_for(report), link.png);
                 let svg = link
                     .svg
                     .as_ref()
                     .map(|s| format!(" ([SVG]({s}))"))
                     .unwrap_or_default();
-                let _ = writeln!(o, "**{}**{svg} {}\n", fig.title(), fig.caption());
+                let _ = writeln!(
+                    o,
+                    "**{}**{svg} {}\n",
+                    fig.title_for(report),
+                    fig.caption_for(report)
+                );
             }
             None => {
-                let _ = writeln!(o, "*{} was not rendered.*\n", fig.title());
+                let _ = writeln!(o, "*{} was not rendered.*\n", fig.title_for(report));
             }
         }
     }

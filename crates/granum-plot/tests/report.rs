@@ -179,3 +179,33 @@ fn an_empty_study_still_gives_a_complete_report() {
     let md = read(&dir.path().join("report.md"));
     assert!(md.starts_with("# granum study report"));
 }
+
+#[test]
+fn fig3_names_the_run_it_shows_when_not_the_reference_point() {
+    let mut rep = synthetic_report();
+    let map = rep
+        .strain_rate_map
+        .as_mut()
+        .expect("the synthetic report has a map");
+    map.name = "B_0".into(); // the reference point under another name
+    let html = html_report(&rep, &[]);
+    assert!(html.contains("μₛ = 0.5, μᵣ = μₜ = 0"));
+    assert!(!html.contains("run B_0"));
+    rep.strain_rate_map.as_mut().unwrap().name = "D_1".into();
+    assert_eq!(
+        Figure::Fig3.title_for(&rep),
+        "Fig. 3: normalised strain rate, run D_1"
+    );
+    let html = html_report(&rep, &[]);
+    assert!(html.contains("normalised strain rate, run D_1"));
+    assert!(html.contains("for run D_1: the reference point"), "{}", &&html[html.find("<figcaption>").unwrap()..][..700]);
+    let dir = tempfile::tempdir().unwrap();
+    render_all(dir.path(), &rep).unwrap();
+    let md = read(&dir.path().join("report.md"));
+    assert!(
+        md.contains("**Fig. 3: normalised strain rate, run D_1**"),
+        "{md}"
+    );
+    // the other figures keep their titles
+    assert_eq!(Figure::Fig4.title_for(&rep), Figure::Fig4.title());
+}

@@ -53,11 +53,7 @@ pub(crate) fn fig3<DB: DrawingBackend>(
 
     // The reference point goes by several names (A_0.5 = B_0 = C_0 = F_0);
     // any other run is named in the title instead of the reference parameters.
-    let title = if map.name.is_empty() || REFERENCE_NAMES.contains(&map.name.as_str()) {
-        figure.title().to_string()
-    } else {
-        format!("Fig. 3: normalised strain rate, run {}", map.name)
-    };
+    let title = figure.title_for(report);
     let (plot, side) = frame(root, ctx, &title, 190.0)?;
     let ex = cell_edges(xs);
     let ez = cell_edges(zs);
@@ -172,7 +168,6 @@ pub(crate) fn fig3<DB: DrawingBackend>(
 }
 
 /// Names of the reference point (mu_s = 0.5, mu_r = mu_t = 0) in the campaigns.
-const REFERENCE_NAMES: [&str; 4] = ["A_0.5", "B_0", "C_0", "F_0"];
 
 /// Cell boundaries around grid centres (midpoints; half a spacing outside).
 fn cell_edges(c: &[f64]) -> Vec<f64> {
