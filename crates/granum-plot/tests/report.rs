@@ -198,7 +198,11 @@ fn fig3_names_the_run_it_shows_when_not_the_reference_point() {
     );
     let html = html_report(&rep, &[]);
     assert!(html.contains("normalised strain rate, run D_1"));
-    assert!(html.contains("for run D_1: the reference point"), "{}", &&html[html.find("<figcaption>").unwrap()..][..700]);
+    assert!(
+        html.contains("for run D_1: the reference point"),
+        "{}",
+        &&html[html.find("<figcaption>").unwrap()..][..700]
+    );
     let dir = tempfile::tempdir().unwrap();
     render_all(dir.path(), &rep).unwrap();
     let md = read(&dir.path().join("report.md"));

@@ -18,8 +18,8 @@ use granum_plot::{
 
 use crate::analysis::{normalised_strain_rate, AnalysisOptions};
 use crate::campaign::{
-    collect_rows_replicated, read_metrics, write_csv, CampaignError, NamedPoint, Plan, Preset,
-    StudyRow, STUDY_CSV,
+    collect_rows_replicated, read_metrics, write_csv, CampaignError, Friction, NamedPoint, Plan,
+    Preset, StudyRow, STUDY_CSV,
 };
 use crate::findings::{findings, Measure};
 use crate::fit::MasterCurve;
@@ -356,16 +356,37 @@ fn findings_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
         .collect();
     let mc_aligned = crate::fit::master_curve_of_rows(&aligned_rows);
     let aligned = findings(&aligned_rows, &mc_aligned, Measure::Aligned);
+    // the time-averaged tests again without the points whose steady state
+    // was refused, so that the table shows whether they decide a verdict
+    let refused: Vec<String> = distinct_names(rows.iter().filter(|r| r.steady_refused()));
+    let steady_only = (!refused.is_empty()).then(|| {
+        let kept: Vec<StudyRow> = rows
+            .iter()
+            .map(|r| {
+                if r.steady_refused() {
+                    r.without_results()
+                } else {
+                    r.clone()
+                }
+            })
+            .collect();
+        let mc_kept = crate::fit::master_curve_of_rows(&kept);
+        findings(&kept, &mc_kept, Measure::TimeAveraged)
+    });
     let mut rows_out = Vec::new();
-    for (f, g) in primary.iter().zip(&aligned) {
-        rows_out.push(vec![
+    for (k, (f, g)) in primary.iter().zip(&aligned).enumerate() {
+        let mut row = vec![
             format!("({})", f.key),
             f.claim.clone(),
             f.measured.clone(),
             f.verdict.describe().to_string(),
             g.measured.clone(),
             g.verdict.describe().to_string(),
-        ]);
+        ];
+        if let Some(s) = &steady_only {
+            row.push(s[k].verdict.describe().to_string());
+        }
+        rows_out.push(row);
     }
     let tests: Vec<String> = primary
         .iter()
@@ -381,22 +402,46 @@ fn findings_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
             .to_string(),
     ];
     paragraphs.push(format!("Tests: {}", tests.join(" ")));
+    let mut header: Vec<String> = [
+        "",
+        "finding of the study",
+        "measured (time-averaged fields)",
+        "verdict",
+        "measured (centre-aligned)",
+        "verdict",
+    ]
+    .map(String::from)
+    .to_vec();
+    if steady_only.is_some() {
+        paragraphs.push(format!(
+            "The steady state of {} was refused (its values come from the whole averaging \
+             window); it enters the first two verdicts. The last column repeats the \
+             time-averaged tests without it.",
+            refused.join(", ")
+        ));
+        header.push(format!("verdict without {}", refused.join(", ")));
+    }
     ReportSection {
         id: "findings".into(),
         title: "Findings".into(),
         paragraphs,
-        header: [
-            "",
-            "finding of the study",
-            "measured (time-averaged fields)",
-            "verdict",
-            "measured (centre-aligned)",
-            "verdict",
-        ]
-        .map(String::from)
-        .to_vec(),
+        header,
         rows: rows_out,
     }
+}
+
+/// The names of `rows`, each distinct parameter set once (its first name).
+fn distinct_names<'a>(rows: impl Iterator<Item = &'a StudyRow>) -> Vec<String> {
+    let mut seen: Vec<Friction> = Vec::new();
+    let mut out = Vec::new();
+    for r in rows {
+        let f = r.friction();
+        if !seen.contains(&f) {
+            seen.push(f);
+            out.push(r.name.clone());
+        }
+    }
+    out
 }
 
 /// Band width, wander and skew peak by every measure, one row per named point.
@@ -510,5 +555,54 @@ fn missing_section(plan: &Plan, rows: &[StudyRow]) -> ReportSection {
         paragraphs: vec![text],
         header: vec![],
         rows: vec![],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::findings::Verdict;
+
+    fn row(name: &str, s: f64, peak: f64, t_steady: Option<f64>) -> StudyRow {
+        let p = NamedPoint::parse(name).unwrap();
+        let mut r = StudyRow::new(&p, None);
+        r.s_over_d = Some(s);
+        r.s_over_d_err = Some(0.1);
+        r.skew_max = Some(peak);
+        r.skew_max_err = Some(0.001);
+        r.t_steady = t_steady;
+        r.steady_by = "wall_shear_force".into();
+        r
+    }
+
+    #[test]
+    fn a_refused_steady_state_gets_its_own_verdict_column() {
+        let steady = Some(1000.0);
+        let mut rows = vec![
+            row("B_0", 5.0, 0.001, steady),
+            row("F_0", 5.0, 0.001, steady),
+            row("B_1", 5.0, 0.03, steady),
+            row("F_1", 7.0, 0.035, None),
+        ];
+        assert!(rows[3].steady_refused() && !rows[2].steady_refused());
+        let mc = crate::fit::master_curve_of_rows(&rows);
+        let sec = findings_section(&rows, &mc);
+        assert_eq!(sec.header.len(), 7);
+        assert_eq!(sec.header[6], "verdict without F_1");
+        assert!(sec
+            .paragraphs
+            .iter()
+            .any(|p| p.contains("steady state of F_1")));
+        // (d): F_0 -> F_1 widens by 2.0 +- 0.14 (resolved); without F_1 only
+        // campaign B is left, and it does not change
+        let d = sec.rows.iter().find(|r| r[0] == "(d)").unwrap();
+        assert_eq!(d[3], Verdict::Supports.describe());
+        assert_eq!(d[6], Verdict::CannotResolve.describe());
+
+        // every point steady: no extra column
+        rows[3].t_steady = steady;
+        let sec = findings_section(&rows, &mc);
+        assert_eq!(sec.header.len(), 6);
+        assert!(sec.rows.iter().all(|r| r.len() == 6));
     }
 }

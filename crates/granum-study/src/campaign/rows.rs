@@ -267,6 +267,22 @@ impl StudyRow {
         }
     }
 
+    /// Whether the point has results but its steady state was refused (the
+    /// values then come from the whole averaging window).
+    pub fn steady_refused(&self) -> bool {
+        self.s_over_d.is_some() && self.t_steady.is_none() && !self.steady_by.is_empty()
+    }
+
+    /// The same point with every result cleared (as if it had not run).
+    pub fn without_results(&self) -> StudyRow {
+        let mut r = self.clone();
+        for col in NUM_COLUMNS.iter() {
+            *col.2(&mut r) = None;
+        }
+        r.steady_by.clear();
+        r
+    }
+
     /// The peak under the ordered-pair reading of the study's eq. (3): twice
     /// the antisymmetric-part value (docs/skew-convention.md).
     pub fn peak_pairs_reading(&self) -> Option<f64> {
