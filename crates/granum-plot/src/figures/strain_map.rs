@@ -167,8 +167,6 @@ pub(crate) fn fig3<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Names of the reference point (mu_s = 0.5, mu_r = mu_t = 0) in the campaigns.
-
 /// Cell boundaries around grid centres (midpoints; half a spacing outside).
 fn cell_edges(c: &[f64]) -> Vec<f64> {
     let n = c.len();
