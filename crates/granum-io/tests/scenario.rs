@@ -77,7 +77,8 @@ fn preset_sizes() {
     let quick = Preset::Quick.scenario();
     let paper = Preset::Paper.scenario();
     assert_eq!((smoke.n_flow(), smoke.n_wall_stage()), (400, 720));
-    assert_eq!((quick.n_flow(), quick.n_wall_stage()), (3000, 5400));
+    assert_eq!((quick.n_flow(), quick.n_wall_stage()), (3600, 6480));
+    assert_eq!(quick.cg.window_start, WindowStart::At(1000.0));
     assert_eq!((paper.n_flow(), paper.n_wall_stage()), (18000, 32400));
     assert_eq!(paper.cg.window_start, WindowStart::At(1000.0));
     assert!((paper.time_step() - 4.9712e-3).abs() < 1e-6);

@@ -41,7 +41,11 @@ impl Preset {
         let s = self.scenario();
         let purpose = match self {
             Preset::Smoke => "CI and a first look",
-            Preset::Quick => "laptop reproduction of every trend",
+            Preset::Quick => {
+                "laptop reproduction of the paper's orderings between points (of S/d and \
+                 the interior skew peak; not their values: peaks up to 3x, widths up to 1 d \
+                 off)"
+            }
             Preset::Paper => "the study as published",
         };
         let g = &s.geometry;
@@ -73,18 +77,20 @@ impl Preset {
     pub fn scenario(self) -> Scenario {
         let (w, l, h, v, t, stage_cap) = match self {
             Preset::Smoke => (10.0, 4.0, 10.0, 0.05, 600.0, 300.0),
-            Preset::Quick => (20.0, 8.0, 18.75, 0.025, 2000.0, 500.0),
+            // the paper's x-z section (the band needs its width and depth),
+            // a thin periodic slab and half the shear
+            Preset::Quick => (30.0, 4.0, 30.0, 0.0125, 2000.0, 1000.0),
             Preset::Paper => (30.0, 20.0, 30.0, 0.0125, 4000.0, 1000.0),
         };
         let (checkpoint_every, sample_every, window_start, n_blocks) = match self {
             Preset::Smoke => (25.0, 2.0, WindowStart::Auto, MIN_BLOCKS),
-            Preset::Quick => (50.0, 5.0, WindowStart::Auto, MIN_BLOCKS),
+            Preset::Quick => (100.0, 5.0, WindowStart::At(1000.0), MIN_BLOCKS),
             Preset::Paper => (100.0, 10.0, WindowStart::At(1000.0), 12),
         };
         // grid spacing ≈ 0.6 d in every preset, as the paper's 50 × 50 on 30 × 30
         let (nx, nz) = match self {
             Preset::Smoke => (17, 17),
-            Preset::Quick => (33, 31),
+            Preset::Quick => (50, 50),
             Preset::Paper => (50, 50),
         };
         Scenario {
