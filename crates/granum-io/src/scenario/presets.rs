@@ -43,8 +43,8 @@ impl Preset {
             Preset::Smoke => "CI and a first look",
             Preset::Quick => {
                 "laptop reproduction of the paper's orderings between points (of S/d and \
-                 the interior skew peak; not their values: peaks up to 3x, widths up to 1 d \
-                 off)"
+                 the interior skew peak; not their values: peaks up to 3x, widths up to \
+                 1.6 d off)"
             }
             Preset::Paper => "the study as published",
         };
