@@ -42,9 +42,9 @@ impl Preset {
         let purpose = match self {
             Preset::Smoke => "CI and a first look",
             Preset::Quick => {
-                "laptop reproduction of the paper's orderings between points (of S/d and \
-                 the interior skew peak; not their values: peaks up to 3x, widths up to \
-                 1.6 d off)"
+                "laptop reproduction of the paper's orderings of the skew peak between \
+                 points (of S/d only in part; not the values: peaks up to 3x, widths up to \
+                 2.8 d off)"
             }
             Preset::Paper => "the study as published",
         };
