@@ -160,8 +160,9 @@ impl Exporter {
                 "the particles have different densities: MercuryDPM .data holds no masses".into(),
             )
         })?;
-        std::fs::create_dir_all(dir).map_err(|source| ExportError::Io {
-            path: dir.to_path_buf(),
+        let plain = dir.join("plain");
+        std::fs::create_dir_all(&plain).map_err(|source| ExportError::Io {
+            path: plain,
             source,
         })?;
         Ok(Exporter {
@@ -185,12 +186,14 @@ impl Exporter {
         for (i, &k) in order.iter().enumerate() {
             index[k] = i;
         }
+        // (contact, partner particle); wall contacts are refused
         let mut contacts = Vec::new();
-        sim.for_each_contact(|c| contacts.push(c));
-        if contacts
-            .iter()
-            .any(|c| matches!(c.partner, ContactPartner::Wall(_)))
-        {
+        let mut wall = false;
+        sim.for_each_contact(|c| match c.partner {
+            ContactPartner::Particle(i) => contacts.push((c, i)),
+            ContactPartner::Wall(_) => wall = true,
+        });
+        if wall {
             return Err(ExportError::Unsupported(
                 "wall contacts: a LAMMPS local dump cannot list them".into(),
             ));
@@ -239,10 +242,7 @@ impl Exporter {
             bounds(&flags)
         );
         s.push_str("ITEM: ENTRIES c_ids[1] c_ids[2] c_f[1] c_f[2] c_f[3] c_m[1] c_m[2] c_m[3]\n");
-        for c in &contacts {
-            let ContactPartner::Particle(i) = c.partner else {
-                unreachable!("walls refused above")
-            };
+        for &(ref c, i) in &contacts {
             s.push_str(&format!(
                 "{} {} {} {}\n",
                 p.id[c.p] + 1,
@@ -275,10 +275,7 @@ impl Exporter {
             v3(lo.into()),
             v3(hi.into())
         );
-        for c in &contacts {
-            let ContactPartner::Particle(i) = c.partner else {
-                unreachable!("walls refused above")
-            };
+        for &(ref c, i) in &contacts {
             let line = |a: usize, b: usize, sign: f64, c: &ContactView| {
                 // the normal from j (b) to i (a) and the force on i
                 let n = sign * c.normal;
@@ -316,13 +313,7 @@ impl Exporter {
             hi[1],
             lo[2],
             hi[2],
-            ["x", "y", "z"]
-                .iter()
-                .zip(self.bx.periodic)
-                .filter(|(_, b)| *b)
-                .map(|(a, _)| *a)
-                .collect::<Vec<_>>()
-                .join(" ")
+            self.periodic_axes().join(" ")
         );
         s.push_str("id,type,x,y,z,vx,vy,vz,radius,mass,omegax,omegay,omegaz,fixed\n");
         for &k in &order {
@@ -338,12 +329,12 @@ impl Exporter {
                 u8::from(p.kind[k] == Kind::Fixed)
             ));
         }
-        write_file(&self.plain_dir()?.join(format!("particles_{step}.csv")), &s)?;
+        write_file(
+            &self.dir.join("plain").join(format!("particles_{step}.csv")),
+            &s,
+        )?;
         let mut s = String::from("id1,id2,fx,fy,fz,cx,cy,cz,tx,ty,tz\n");
-        for c in &contacts {
-            let ContactPartner::Particle(i) = c.partner else {
-                unreachable!("walls refused above")
-            };
+        for &(ref c, i) in &contacts {
             s.push_str(&format!(
                 "{},{},{},{},{}\n",
                 p.id[c.p] + 1,
@@ -353,18 +344,21 @@ impl Exporter {
                 csv3(c.couple_on_p)
             ));
         }
-        write_file(&self.plain_dir()?.join(format!("contacts_{step}.csv")), &s)?;
+        write_file(
+            &self.dir.join("plain").join(format!("contacts_{step}.csv")),
+            &s,
+        )?;
         self.frames += 1;
         Ok(())
     }
 
-    fn plain_dir(&self) -> Result<PathBuf, ExportError> {
-        let d = self.dir.join("plain");
-        std::fs::create_dir_all(&d).map_err(|source| ExportError::Io {
-            path: d.clone(),
-            source,
-        })?;
-        Ok(d)
+    /// Names of the periodic axes.
+    fn periodic_axes(&self) -> Vec<&'static str> {
+        ["x", "y", "z"]
+            .into_iter()
+            .zip(self.bx.periodic)
+            .filter_map(|(a, p)| p.then_some(a))
+            .collect()
     }
 
     /// Frames written so far.
@@ -375,11 +369,10 @@ impl Exporter {
     /// Flushes the files, writes the mapping files and returns how to read
     /// each format back.
     pub fn finish(self) -> Result<Vec<Exported>, ExportError> {
-        let periodic = ["x", "y", "z"]
+        let periodic = self
+            .periodic_axes()
             .iter()
-            .zip(self.bx.periodic)
-            .filter(|(_, b)| *b)
-            .map(|(a, _)| format!("\"{a}\""))
+            .map(|a| format!("\"{a}\""))
             .collect::<Vec<_>>()
             .join(", ");
         let lammps = format!(
