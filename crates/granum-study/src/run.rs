@@ -234,6 +234,10 @@ pub struct RunOptions<'a> {
     pub stop_after_checkpoints: Option<u64>,
     /// Called with the progress at every reporting interval.
     pub progress: Option<&'a mut dyn FnMut(&ProgressInfo)>,
+    /// Least wall time between two progress reports (the first chunk, every
+    /// stage change and the end are reported whatever it is); zero reports
+    /// every chunk of at most 1000 steps.
+    pub progress_interval: std::time::Duration,
     /// Called with each notice for the user (the state a run starts from, a
     /// damaged checkpoint passed over); None drops them.
     pub notice: Option<&'a mut dyn FnMut(&str)>,
@@ -314,6 +318,7 @@ impl Default for RunOptions<'_> {
             threads: 1,
             stop_after_checkpoints: None,
             progress: None,
+            progress_interval: std::time::Duration::from_millis(500),
             notice: None,
             cancel: None,
             until: None,
@@ -516,7 +521,7 @@ pub fn run_cell(
     let t_start = Instant::now();
     let wall_before = book.wall_seconds;
     // The first chunk, every stage change and the end are always reported;
-    // otherwise at most every half second.
+    // otherwise at most every `progress_interval`.
     let mut last_report: Option<(Instant, Stage)> = None;
     let mut chunk_t0 = Instant::now();
     let mut chunk_steps = 0u64;
@@ -662,7 +667,7 @@ pub fn run_cell(
         if let Some(cb) = opts.progress.as_mut() {
             let due = match last_report {
                 None => true,
-                Some((at, stage)) => stage != run.stage || at.elapsed().as_secs_f64() > 0.5,
+                Some((at, stage)) => stage != run.stage || at.elapsed() >= opts.progress_interval,
             };
             if due || run.stage == Stage::Done {
                 let secs = chunk_t0.elapsed().as_secs_f64().max(1e-9);

@@ -172,6 +172,9 @@ fn a_cancelled_run_keeps_its_last_step_and_resumes_bit_identically() {
     };
     let opts = RunOptions {
         progress: Some(&mut cb),
+        // every chunk reported, so the stop lands mid-shear however fast
+        // the machine is
+        progress_interval: std::time::Duration::ZERO,
         cancel: Some(&cancel),
         ..Default::default()
     };
