@@ -169,7 +169,10 @@ def test_ctrl_c_stops_the_run_and_leaves_it_resumable(tmp_path):
     # certainly running when the signal comes
     longer = {**SHORT, "stages": {**SHORT["stages"], "shear_time": 400.0}}
     code = (
-        "import granum, sys\n"
+        "import granum, signal\n"
+        # a child of a background job starts with SIGINT ignored, and Python
+        # then installs no KeyboardInterrupt handler: install it
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         f"granum.run({longer!r}, out={str(out)!r})\n"
         "print('finished')\n"
     )
