@@ -14,7 +14,8 @@ impl Simulation {
     /// forces: when it holds no reference positions for the current particles
     /// (it was not built for this particle count), or when the two largest
     /// displacements since the last build add up to the skin, less 1e-9 of it
-    /// for rounding (docs/physics.md §2.1). The per-particle half-skin test of
+    /// for rounding (docs/physics.md §2.1), both as they are and relative to
+    /// the centre of their bounding box. The per-particle half-skin test of
     /// the drift only decides whether those two displacements are looked up:
     /// while no particle has moved half the skin, no pair can be missing.
     pub(super) fn kick_drift(&mut self, dt: f64, half: f64) -> bool {
@@ -65,22 +66,39 @@ impl Simulation {
             return false;
         }
         // Some particle moved more than half the skin. A pair missing from the
-        // list can only touch once the two particles together moved more than
-        // the skin, so the list is still complete unless the two largest
-        // displacements add up to the skin (with a margin for rounding).
-        let (mut d1, mut d2) = (0.0f64, 0.0f64);
-        for (x, r) in self.particles.pos.iter().zip(x_ref) {
-            let d = img.apply(*x - *r).length_squared();
-            if d > d2 {
-                if d > d1 {
-                    d2 = d1;
-                    d1 = d;
-                } else {
-                    d2 = d;
+        // list can only touch once |d_a − d_b| reaches the skin, and for any
+        // common shift c, |d_a − d_b| ≤ |d_a − c| + |d_b − c|. So the list is
+        // still complete unless the two largest |d − c| add up to the skin
+        // (with a margin for rounding), for c = 0 and for c = the centre of
+        // the displacements' bounding box (a pour falls as a body: its
+        // displacements are large but nearly equal).
+        let skin = self.nlist.skin * (1.0 - 1e-9);
+        let disp = |k: usize| img.apply(self.particles.pos[k] - x_ref[k]);
+        let top2 = |c: DVec3| {
+            let (mut d1, mut d2) = (0.0f64, 0.0f64);
+            for k in 0..n {
+                let d = (disp(k) - c).length_squared();
+                if d > d2 {
+                    if d > d1 {
+                        d2 = d1;
+                        d1 = d;
+                    } else {
+                        d2 = d;
+                    }
                 }
             }
+            d1.sqrt() + d2.sqrt()
+        };
+        if top2(DVec3::ZERO) <= skin {
+            return false;
         }
-        d1.sqrt() + d2.sqrt() > self.nlist.skin * (1.0 - 1e-9)
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for k in 0..n {
+            let d = disp(k);
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+        top2(0.5 * (lo + hi)) > skin
     }
 }
 
