@@ -1,0 +1,97 @@
+#!/usr/bin/env bash
+# A paper point's wall time with an older granum and with this tree's, in one
+# sitting on the same machine, so that the ratio holds however busy it is.
+#
+#   bench/point-before-after.sh [OLD_COMMIT] [SHEAR_TIME] [MU]
+#
+# OLD_COMMIT (default 9a4853f, the first commit whose paper preset runs every
+# stage) is built in a temporary worktree beside this tree's release build.
+# Both binaries run the paper preset with friction MU (default 0.5,1,0: B_1)
+# and the shear cut to SHEAR_TIME (default 200; the CG window then starts at
+# SHEAR_TIME / 2), in three layouts (OLD_BIN=path skips the old build and
+# uses that binary):
+#
+#   old, two points side by side on one thread each (what the study did);
+#   new, the same;
+#   new, one point on two threads.
+#
+# For every run it prints the pour time (walls and fill, until stage_fill.bin
+# is written), the whole time, and the full point projected from them:
+# pour + shear x (4000 / SHEAR_TIME). The first SHEAR_TIME of shear is not
+# steady shear, but it is the same for both binaries.
+set -euo pipefail
+old=${1:-9a4853f}
+shear=${2:-200}
+mu=${3:-0.5,1,0}
+root=$(cd "$(dirname "$0")/.." && pwd)
+work=$(mktemp -d)
+trap 'git -C "$root" worktree remove --force "$work/old" >/dev/null 2>&1 || true' EXIT
+
+if [ -z "${OLD_BIN:-}" ]; then
+    git -C "$root" worktree add -f --detach "$work/old" "$old" >/dev/null
+    (cd "$work/old" && cargo build --release -q -p granum)
+    OLD_BIN="$work/old/target/release/granum"
+fi
+(cd "$root" && cargo build --release -q -p granum)
+old_bin=$OLD_BIN
+new_bin="$root/target/release/granum"
+
+# one scenario for both, from the old binary's paper preset (the new one reads it)
+"$old_bin" preset paper > "$work/paper.toml"
+python3 - "$work/paper.toml" "$shear" <<'EOF'
+import re, sys
+path, shear = sys.argv[1], float(sys.argv[2])
+s = open(path).read()
+s, n1 = re.subn(r"(?m)^shear_time\s*=.*$", f"shear_time = {shear}", s)
+s, n2 = re.subn(r"(?m)^window_start\s*=.*$", f"window_start = {shear / 2}", s)
+if n1 != 1 or n2 != 1:
+    sys.exit(f"{path}: expected one shear_time and one window_start key")
+open(path, "w").write(s)
+EOF
+
+# run BIN DIR THREADS: prints "pour_s total_s" when done
+run() {
+    local bin=$1 dir=$2 threads=$3 t0 tp=""
+    t0=$(date +%s.%N)
+    "$bin" run "$work/paper.toml" --mu "$mu" --threads "$threads" --out "$dir" \
+        > "$dir.log" 2>&1 &
+    local pid=$!
+    while kill -0 "$pid" 2>/dev/null; do
+        if [ -z "$tp" ] && [ -f "$dir/stage_fill.bin" ]; then tp=$(date +%s.%N); fi
+        sleep 0.5
+    done
+    wait "$pid"
+    local t1
+    t1=$(date +%s.%N)
+    python3 -c "print(f'{$tp - $t0:.1f} {$t1 - $t0:.1f}')"
+}
+
+report() {
+    python3 - "$1" "$2" "$3" "$shear" <<'EOF'
+import sys
+label, pour, total, shear = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
+full = pour + (total - pour) * 4000.0 / shear
+print(f"{label:<34} pour {pour:7.1f} s  whole {total:7.1f} s  full point (projected) {full / 60:6.1f} min")
+EOF
+}
+
+echo "old $old vs new $(git -C "$root" rev-parse --short HEAD), mu $mu, shear to t = $shear"
+for layout in old-pair new-pair new-2threads; do
+    case $layout in
+    old-pair | new-pair)
+        bin=$old_bin
+        [ "$layout" = new-pair ] && bin=$new_bin
+        run "$bin" "$work/$layout-a" 1 > "$work/$layout-a.t" &
+        run "$bin" "$work/$layout-b" 1 > "$work/$layout-b.t" &
+        wait
+        read -r pa ta < "$work/$layout-a.t"
+        read -r pb tb < "$work/$layout-b.t"
+        report "$layout (1 thread each), point a" "$pa" "$ta"
+        report "$layout (1 thread each), point b" "$pb" "$tb"
+        ;;
+    new-2threads)
+        read -r p t < <(run "$new_bin" "$work/$layout" 2)
+        report "new, one point on 2 threads" "$p" "$t"
+        ;;
+    esac
+done
