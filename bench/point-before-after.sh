@@ -7,8 +7,8 @@
 # OLD_COMMIT (default 9a4853f, the first commit whose paper preset runs every
 # stage) is built in a temporary worktree beside this tree's release build.
 # Both binaries run the paper preset with friction MU (default 0.5,1,0: B_1)
-# and the shear cut to SHEAR_TIME (default 200; the CG window then starts at
-# SHEAR_TIME / 2), in three layouts (OLD_BIN=path skips the old build and
+# and the shear cut to SHEAR_TIME (default 200; the CG window then holds the
+# last n_blocks samples), in three layouts (OLD_BIN=path skips the old build and
 # uses that binary):
 #
 #   old, two points side by side on one thread each (what the study did);
@@ -42,8 +42,14 @@ python3 - "$work/paper.toml" "$shear" <<'EOF'
 import re, sys
 path, shear = sys.argv[1], float(sys.argv[2])
 s = open(path).read()
+def value(key):
+    m = re.findall(rf"(?m)^{key}\s*=\s*([0-9.eE+-]+)", s)
+    if len(m) != 1:
+        sys.exit(f"{path}: expected one {key} key")
+    return float(m[0])
+start = max(0.0, shear - value("n_blocks") * value("sample_every"))
 s, n1 = re.subn(r"(?m)^shear_time\s*=.*$", f"shear_time = {shear}", s)
-s, n2 = re.subn(r"(?m)^window_start\s*=.*$", f"window_start = {shear / 2}", s)
+s, n2 = re.subn(r"(?m)^window_start\s*=.*$", f"window_start = {start}", s)
 if n1 != 1 or n2 != 1:
     sys.exit(f"{path}: expected one shear_time and one window_start key")
 open(path, "w").write(s)
@@ -60,7 +66,11 @@ run() {
         if [ -z "$tp" ] && [ -f "$dir/stage_fill.bin" ]; then tp=$(date +%s.%N); fi
         sleep 0.5
     done
-    wait "$pid"
+    if ! wait "$pid"; then
+        echo "$bin run failed:" >&2
+        tail -5 "$dir.log" >&2
+        return 1
+    fi
     local t1
     t1=$(date +%s.%N)
     python3 -c "print(f'{$tp - $t0:.1f} {$t1 - $t0:.1f}')"
@@ -84,6 +94,7 @@ for layout in old-pair new-pair new-2threads; do
         run "$bin" "$work/$layout-a" 1 > "$work/$layout-a.t" &
         run "$bin" "$work/$layout-b" 1 > "$work/$layout-b.t" &
         wait
+        [ -s "$work/$layout-a.t" ] && [ -s "$work/$layout-b.t" ] || exit 1
         read -r pa ta < "$work/$layout-a.t"
         read -r pb tb < "$work/$layout-b.t"
         report "$layout (1 thread each), point a" "$pa" "$ta"
