@@ -118,19 +118,24 @@ impl Simulation {
         let sv = Shared::new(vel);
         let sw = Shared::new(omega);
         let sws = Shared::new(&mut self.wall_slots);
+        let wall_row = &self.wall_row;
         let swt = Shared::new(&mut self.wall_touching);
         let chunk = chunk_len(n, self.cfg.threads, PARTICLE_CHUNK);
         let flags = chunks(pool, n, chunk, |lo, hi| {
             // SAFETY: chunks are disjoint
-            let (force, torque, vel, omega, ws, wt) = unsafe {
+            let (force, torque, vel, omega, wt) = unsafe {
                 (
                     sf.range(lo, hi),
                     st.range(lo, hi),
                     sv.range(lo, hi),
                     sw.range(lo, hi),
-                    sws.range(lo * nw, hi * nw),
                     swt.range(lo * nw, hi * nw),
                 )
+            };
+            // the particles' slot rows are distinct, so are their slots
+            let ws = WallRows {
+                slots: sws,
+                row: &wall_row[lo..hi],
             };
             let g = GatherInputs {
                 pos,
@@ -152,12 +157,21 @@ impl Simulation {
                 lim_min,
             };
             match kick {
-                Some(half) => gather_range::<true>(&g, lo, half, force, torque, vel, omega, ws, wt),
-                None => gather_range::<false>(&g, lo, 0.0, force, torque, vel, omega, ws, wt),
+                Some(half) => {
+                    gather_range::<true>(&g, lo, half, force, torque, vel, omega, &ws, wt)
+                }
+                None => gather_range::<false>(&g, lo, 0.0, force, torque, vel, omega, &ws, wt),
             }
         });
         overlap | flags
     }
+}
+
+/// The flat-wall slots of a chunk of particles: particle j of the chunk has
+/// its slots in row `row[j]` of `slots`.
+struct WallRows<'a> {
+    slots: Shared<WallSlot>,
+    row: &'a [u32],
 }
 
 /// Read-only inputs of the gather.
@@ -206,7 +220,7 @@ fn gather_range<const KICK: bool>(
     torque: &mut [DVec3],
     vel: &mut [DVec3],
     omega: &mut [DVec3],
-    ws: &mut [WallSlot],
+    ws: &WallRows,
     wt: &mut [bool],
 ) -> bool {
     let nw = g.walls.len();
@@ -249,7 +263,9 @@ fn gather_range<const KICK: bool>(
                 if !wt[k] && wall.distance(pos[j]) >= radius[j] {
                     continue;
                 }
-                let ws = &mut ws[k];
+                // SAFETY: rows of distinct particles are distinct, and each
+                // chunk has its own particles
+                let ws = unsafe { ws.slots.at(ws.row[j] as usize * nw + w) };
                 wall_kernel(
                     wall,
                     g.species.get(spc[j], wall.species),

@@ -163,6 +163,7 @@ impl Simulation {
             out: Vec::new(),
             couple: Vec::new(),
             wall_slots: vec![WallSlot::default(); n * nw],
+            wall_row: (0..n as u32).collect(),
             wall_touching: vec![false; n * nw],
             pairs: Vec::new(),
             view: Vec::new(),
@@ -217,9 +218,12 @@ impl Simulation {
         pair_history.sort_by_key(|&(a, b, _)| (a, b));
         let nw = self.walls.len();
         let mut wall_history = Vec::new();
-        for (k, s) in self.wall_slots.iter().enumerate() {
-            if s.touching {
-                wall_history.push((p.id[k / nw], (k % nw) as u32, s.hist));
+        for a in 0..p.len() {
+            for w in 0..nw {
+                let s = &self.wall_slots[self.wall_row[a] as usize * nw + w];
+                if s.touching {
+                    wall_history.push((p.id[a], w as u32, s.hist));
+                }
             }
         }
         wall_history.sort_by_key(|&(a, w, _)| (a, w));
@@ -257,7 +261,8 @@ impl Simulation {
             by_id.sort_unstable();
             for &(id, w, h) in walls {
                 if let Ok(pos) = by_id.binary_search_by_key(&id, |&(i, _)| i) {
-                    let s = &mut self.wall_slots[by_id[pos].1 * nw + w as usize];
+                    let row = self.wall_row[by_id[pos].1] as usize;
+                    let s = &mut self.wall_slots[row * nw + w as usize];
                     s.hist = h;
                     s.touching = true;
                 }
@@ -342,6 +347,7 @@ impl Simulation {
             + b(&self.out)
             + b(&self.couple)
             + b(&self.wall_slots)
+            + b(&self.wall_row)
             + b(&self.wall_touching)
             + b(&self.p_start)
             + b(&self.i_start)

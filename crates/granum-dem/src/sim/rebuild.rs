@@ -10,12 +10,14 @@ use crate::neighbor::NeighborList;
 use glam::DVec3;
 
 impl Simulation {
-    /// Sets `wall_touching` from the wall slots (after they were permuted or
-    /// loaded).
+    /// Sets `wall_touching` from the wall slots (after they were loaded).
     pub(super) fn sync_wall_touching(&mut self) {
+        let nw = self.walls.len();
         self.wall_touching.clear();
-        self.wall_touching
-            .extend(self.wall_slots.iter().map(|s| s.touching));
+        for &r in &self.wall_row {
+            let row = &self.wall_slots[r as usize * nw..(r as usize + 1) * nw];
+            self.wall_touching.extend(row.iter().map(|s| s.touching));
+        }
     }
 
     /// Rebuilds the Verlet list (after an optional spatial sort) and carries the
@@ -36,12 +38,13 @@ impl Simulation {
             let order = NeighborList::cell_order(&self.particles, &self.cfg.domain, self.cfg.skin);
             let nw = self.walls.len();
             if nw > 0 {
-                let mut ws = Vec::with_capacity(self.wall_slots.len());
+                // the slots stay in their rows; their rows and flags move
+                self.wall_row = order.iter().map(|&o| self.wall_row[o]).collect();
+                let mut wt = Vec::with_capacity(self.wall_touching.len());
                 for &o in &order {
-                    ws.extend_from_slice(&self.wall_slots[o * nw..(o + 1) * nw]);
+                    wt.extend_from_slice(&self.wall_touching[o * nw..(o + 1) * nw]);
                 }
-                self.wall_slots = ws;
-                self.sync_wall_touching();
+                self.wall_touching = wt;
             }
             self.particles.permute(&order);
         }

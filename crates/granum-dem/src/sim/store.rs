@@ -43,8 +43,14 @@ pub struct Simulation {
     pub(super) hist: Vec<History>,
     pub(super) out: Vec<PairOut>,
     pub(super) couple: Vec<DVec3>,
+    /// Flat-wall slots, `walls.len()` per particle, in rows that stay put
+    /// when the particles are re-sorted: particle k's slot for wall w is
+    /// `wall_slots[wall_row[k] * nw + w]`. (A rebuild then moves 4 bytes per
+    /// particle instead of 160 per slot; a pour rebuilds every few steps.)
     pub(super) wall_slots: Vec<WallSlot>,
-    /// `wall_slots[k].touching` for every k, one byte each: the gather tests
+    /// The row of each particle's slots in `wall_slots`.
+    pub(super) wall_row: Vec<u32>,
+    /// `touching` of particle k's slot for wall w at `k * nw + w`, one byte each: the gather tests
     /// it (with the distance) before it loads a slot, so the many particles
     /// far from every flat wall cost no slot load per step. Set again from
     /// the slots whenever they change outside the gather.
