@@ -280,12 +280,7 @@ pub fn build_report(
         (
             "replicas".into(),
             if design.replicas > 1 {
-                format!(
-                    "{} independent runs per point (seed + r, fresh walls and fill); values are \
-                     replica means, errors the larger of the block error of the mean and the \
-                     replica standard error",
-                    design.replicas
-                )
+                replicas_setting(rows, design.replicas)
             } else {
                 "1 run per point (errors: block averages of that run)".into()
             },
@@ -322,6 +317,29 @@ pub fn build_report(
         ),
     ));
     Ok(rep)
+}
+
+/// The report's line on replicas: how many were asked for and how many of
+/// the points with results have them all.
+fn replicas_setting(rows: &[StudyRow], asked: u32) -> String {
+    let with_results: Vec<&StudyRow> = rows.iter().filter(|r| r.s_over_d.is_some()).collect();
+    let complete = with_results
+        .iter()
+        .filter(|r| r.replicas.unwrap_or(1.0) >= f64::from(asked))
+        .count();
+    let what = "seed + r, fresh walls and fill; a point's values are the means over its \
+                replicas with results, its errors the larger of the block error of the mean \
+                and the replica standard error; the table's replicas column gives each \
+                point's count";
+    if complete == with_results.len() {
+        format!("{asked} independent runs per point ({what})")
+    } else {
+        format!(
+            "{asked} independent runs per point asked for, all {asked} done for {complete} of \
+             the {} points with results, the others have fewer ({what})",
+            with_results.len()
+        )
+    }
 }
 
 fn fmt(v: Option<f64>, digits: usize) -> String {
@@ -604,5 +622,22 @@ mod tests {
         let sec = findings_section(&rows, &mc);
         assert_eq!(sec.header.len(), 6);
         assert!(sec.rows.iter().all(|r| r.len() == 6));
+    }
+
+    #[test]
+    fn the_replicas_line_says_how_many_points_have_them_all() {
+        let mut rows = vec![row("B_0", 5.0, 0.001, None), row("B_1", 5.0, 0.03, None)];
+        rows[0].replicas = Some(2.0);
+        let mut missing = row("B_0.5", 5.0, 0.01, None);
+        missing.s_over_d = None;
+        rows.push(missing);
+        let line = replicas_setting(&rows, 2);
+        assert!(
+            line.contains("done for 1 of the 2 points with results"),
+            "{line}"
+        );
+        rows[1].replicas = Some(2.0);
+        let line = replicas_setting(&rows, 2);
+        assert!(line.starts_with("2 independent runs per point ("), "{line}");
     }
 }
