@@ -75,8 +75,7 @@ impl Simulation {
         }
         let nw = self.walls.len();
         for k in 0..self.particles.len() * nw {
-            // slot of particle k / nw for wall k % nw (in its row)
-            let s = &self.wall_slots[self.wall_row[k / nw] as usize * nw + k % nw];
+            let s = &self.wall_slots[self.wall_slot_index(k / nw, k % nw)];
             if !s.touching {
                 continue;
             }

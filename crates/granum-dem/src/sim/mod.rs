@@ -220,7 +220,7 @@ impl Simulation {
         let mut wall_history = Vec::new();
         for a in 0..p.len() {
             for w in 0..nw {
-                let s = &self.wall_slots[self.wall_row[a] as usize * nw + w];
+                let s = &self.wall_slots[self.wall_slot_index(a, w)];
                 if s.touching {
                     wall_history.push((p.id[a], w as u32, s.hist));
                 }
@@ -261,8 +261,8 @@ impl Simulation {
             by_id.sort_unstable();
             for &(id, w, h) in walls {
                 if let Ok(pos) = by_id.binary_search_by_key(&id, |&(i, _)| i) {
-                    let row = self.wall_row[by_id[pos].1] as usize;
-                    let s = &mut self.wall_slots[row * nw + w as usize];
+                    let k = self.wall_slot_index(by_id[pos].1, w as usize);
+                    let s = &mut self.wall_slots[k];
                     s.hist = h;
                     s.touching = true;
                 }

@@ -13,11 +13,10 @@ impl Simulation {
     /// Sets `wall_touching` from the wall slots (after they were loaded).
     pub(super) fn sync_wall_touching(&mut self) {
         let nw = self.walls.len();
-        self.wall_touching.clear();
-        for &r in &self.wall_row {
-            let row = &self.wall_slots[r as usize * nw..(r as usize + 1) * nw];
-            self.wall_touching.extend(row.iter().map(|s| s.touching));
-        }
+        let flags = (0..self.particles.len() * nw)
+            .map(|k| self.wall_slots[self.wall_slot_index(k / nw, k % nw)].touching)
+            .collect();
+        self.wall_touching = flags;
     }
 
     /// Rebuilds the Verlet list (after an optional spatial sort) and carries the

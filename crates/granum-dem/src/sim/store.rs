@@ -50,10 +50,11 @@ pub struct Simulation {
     pub(super) wall_slots: Vec<WallSlot>,
     /// The row of each particle's slots in `wall_slots`.
     pub(super) wall_row: Vec<u32>,
-    /// `touching` of particle k's slot for wall w at `k * nw + w`, one byte each: the gather tests
-    /// it (with the distance) before it loads a slot, so the many particles
-    /// far from every flat wall cost no slot load per step. Set again from
-    /// the slots whenever they change outside the gather.
+    /// `touching` of particle k's slot for wall w at `k * nw + w`, one byte
+    /// each: the gather tests it (with the distance) before it loads a slot,
+    /// so the many particles far from every flat wall cost no slot load per
+    /// step. Set again from the slots whenever they change outside the
+    /// gather.
     pub(super) wall_touching: Vec<bool>,
     /// The gather of particle k adds, in the order of the partner ids (P has
     /// the lower id): the slots where k is I, `i_list[i_start[k]..i_start[k + 1]]`
@@ -83,4 +84,12 @@ pub struct Timings {
     /// NaN and overlap checks (flags raised by the force pass; the full scan
     /// runs only when one is raised).
     pub checks: f64,
+}
+
+impl Simulation {
+    /// Index in `wall_slots` of particle `a`'s slot for wall `w`.
+    #[inline]
+    pub(super) fn wall_slot_index(&self, a: usize, w: usize) -> usize {
+        self.wall_row[a] as usize * self.walls.len() + w
+    }
 }
