@@ -63,14 +63,14 @@ impl Simulation {
                 p: a,
                 partner: ContactPartner::Particle(b),
                 force_on_p: o.f,
-                couple_on_p: self.couple[k],
+                couple_on_p: self.couple.get(k).copied().unwrap_or(DVec3::ZERO),
                 torque_on_p: o.tp,
                 torque_on_i: o.ti,
                 normal: n,
                 branch,
                 contact_point: p.pos[a] - (p.radius[a] - 0.5 * delta) * n,
                 delta,
-                history: self.hist[k],
+                history: self.springs.get(k),
             });
         }
         let nw = self.walls.len();

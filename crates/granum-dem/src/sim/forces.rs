@@ -61,7 +61,7 @@ impl Simulation {
             let (vel, omega) = (&*vel, &*omega);
             let pairs = &self.pairs;
             let st = Shared::new(&mut self.touching);
-            let sh = Shared::new(&mut self.hist);
+            let sh = self.springs.shared();
             let so = Shared::new(&mut self.out);
             let sc = Shared::new(&mut self.couple);
             let inp = PairInputs {
@@ -78,14 +78,20 @@ impl Simulation {
             let chunk = chunk_len(pairs.len(), self.cfg.threads, PAIR_CHUNK);
             chunks(pool, pairs.len(), chunk, |lo, hi| {
                 // SAFETY: chunks are disjoint
-                let (t, h, o, c) = unsafe {
+                let (t, mut hs, o, c) = unsafe {
                     (
                         st.range(lo, hi),
                         sh.range(lo, hi),
                         so.range(lo, hi),
-                        sc.range(lo, hi),
+                        // no couple is kept when no contact can have one
+                        if sc.is_empty() {
+                            sc.range(0, 0)
+                        } else {
+                            sc.range(lo, hi)
+                        },
                     )
                 };
+                let h = &mut hs;
                 let pr = &pairs[lo..hi];
                 match (uniform, kernel) {
                     #[cfg(target_arch = "x86_64")]

@@ -3,6 +3,7 @@
 //! free particle with a flat wall ([`wall_kernel`]), with the slots they
 //! write.
 
+use super::springs::SpringsMut;
 use crate::law::{self, ContactKinematics, History};
 use crate::walls::FlatWall;
 use glam::DVec3;
@@ -58,7 +59,7 @@ pub(super) fn pair_range<'p>(
     params: impl Fn(usize, usize) -> &'p crate::species::ContactParams,
     pairs: &[[u32; 2]],
     touching: &mut [bool],
-    hist: &mut [History],
+    springs: &mut SpringsMut,
     out: &mut [PairOut],
     couple: &mut [DVec3],
 ) -> bool {
@@ -66,16 +67,34 @@ pub(super) fn pair_range<'p>(
     for j in 0..pairs.len() {
         let [a, b] = pairs[j];
         let (a, b) = (a as usize, b as usize);
+        // a contact that never touched has zero springs: load them only for
+        // a contact (the lane kernel does the same)
+        let r2 = inp.img.apply(inp.pos[a] - inp.pos[b]).length_squared();
+        let sum = inp.radius[a] + inp.radius[b];
+        if r2 >= sum * sum {
+            if touching[j] {
+                touching[j] = false;
+                springs.zero(j);
+                out[j] = PairOut::default();
+            }
+            continue;
+        }
+        let mut h = springs.get(j);
+        let mut c = DVec3::ZERO;
         flag |= pair_kernel(
             inp,
             &params,
             a,
             b,
             &mut touching[j],
-            &mut hist[j],
+            &mut h,
             &mut out[j],
-            &mut couple[j],
+            &mut c,
         );
+        springs.put(j, &h);
+        if let Some(x) = couple.get_mut(j) {
+            *x = c;
+        }
     }
     flag
 }

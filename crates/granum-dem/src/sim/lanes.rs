@@ -6,8 +6,9 @@
 //! the same bits whatever the width.
 
 use super::kernel::{PairInputs, PairOut};
+use super::springs::SpringsMut;
+use crate::law;
 use crate::law::lanes::{HistLanes, KinLanes, Lanes, Mask, MAX_W, V};
-use crate::law::{self, History};
 use glam::DVec3;
 
 /// Pairs per sub-range of the two-pass lane kernel (its buffers stay in L1).
@@ -53,11 +54,11 @@ pub(super) unsafe fn lanes_range_avx2(
     par: &crate::species::ContactParams,
     pairs: &[[u32; 2]],
     touching: &mut [bool],
-    hist: &mut [History],
+    springs: &mut SpringsMut,
     out: &mut [PairOut],
     couple: &mut [DVec3],
 ) -> bool {
-    lanes_range::<law::lanes::Avx2, 4>(inp, par, pairs, touching, hist, out, couple)
+    lanes_range::<law::lanes::Avx2, 4>(inp, par, pairs, touching, springs, out, couple)
 }
 
 /// [`lanes_range`] compiled with AVX-512F, 8 lanes.
@@ -71,11 +72,11 @@ pub(super) unsafe fn lanes_range_avx512(
     par: &crate::species::ContactParams,
     pairs: &[[u32; 2]],
     touching: &mut [bool],
-    hist: &mut [History],
+    springs: &mut SpringsMut,
     out: &mut [PairOut],
     couple: &mut [DVec3],
 ) -> bool {
-    lanes_range::<law::lanes::Avx512, 8>(inp, par, pairs, touching, hist, out, couple)
+    lanes_range::<law::lanes::Avx512, 8>(inp, par, pairs, touching, springs, out, couple)
 }
 
 /// [`lanes_range`] with portable lanes.
@@ -85,11 +86,11 @@ pub(super) fn lanes_range_plain(
     par: &crate::species::ContactParams,
     pairs: &[[u32; 2]],
     touching: &mut [bool],
-    hist: &mut [History],
+    springs: &mut SpringsMut,
     out: &mut [PairOut],
     couple: &mut [DVec3],
 ) -> bool {
-    lanes_range::<law::lanes::Portable, 4>(inp, par, pairs, touching, hist, out, couple)
+    lanes_range::<law::lanes::Portable, 4>(inp, par, pairs, touching, springs, out, couple)
 }
 
 /// Like [`pair_range`](super::kernel::pair_range) with one parameter set:
@@ -102,7 +103,7 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
     par: &crate::species::ContactParams,
     pairs: &[[u32; 2]],
     touching: &mut [bool],
-    hist: &mut [History],
+    springs: &mut SpringsMut,
     out: &mut [PairOut],
     couple: &mut [DVec3],
 ) -> bool {
@@ -111,7 +112,12 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
     let np = inp.pos.len();
     assert!(inp.vel.len() == np && inp.omega.len() == np && inp.radius.len() == np);
     let m = pairs.len();
-    assert!(touching.len() == m && hist.len() == m && out.len() == m && couple.len() == m);
+    assert!(touching.len() == m && out.len() == m && (couple.is_empty() || couple.len() == m));
+    // the springs the law stretches have their arrays (used_kinds)
+    assert!(springs.has_len(m));
+    assert!(par.mu_s == 0.0 || springs.sliding.len() == m);
+    assert!(par.mu_r == 0.0 || springs.rolling.len() == m);
+    assert!(par.mu_t == 0.0 || springs.torsion.len() == m);
     let (img_len, img_half) = inp.img.parts();
     let mut flag = false;
     let mut buf = Touching {
@@ -173,7 +179,7 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                 let q = j + l;
                 let was = touching[q];
                 if std::hint::black_box(was as u8 & !t as u8) != 0 {
-                    hist[q] = History::ZERO;
+                    springs.zero(q);
                     out[q] = PairOut::default();
                 }
                 touching[q] = t;
@@ -201,7 +207,7 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
             // data-dependent ones
             let was = touching[j];
             if std::hint::black_box(was as u8 & !touch as u8) != 0 {
-                hist[j] = History::ZERO;
+                springs.zero(j);
                 out[j] = PairOut::default();
             }
             touching[j] = touch;
@@ -247,7 +253,7 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                 r2: wf(&buf.r2),
             };
             // SAFETY: see the assertions above
-            flag |= unsafe { lanes_batch::<F, W>(inp, par, &bt, hist, out, couple) };
+            flag |= unsafe { lanes_batch::<F, W>(inp, par, &bt, springs, out, couple) };
             g += W;
         }
         lo = hi;
@@ -257,7 +263,9 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
 
 /// # Safety
 /// Every `bt.a`, `bt.b` must be below the length of `inp.vel`, `inp.omega` and
-/// `inp.radius`, every `bt.slot` below the lengths of `hist`, `out` and `couple`.
+/// `inp.radius`, every `bt.slot` below the length of `out`, of `couple`
+/// unless it is empty, and of each spring array the law stretches (friction
+/// coefficient not zero).
 ///
 /// The scalar `pair_kernel` for the touching pairs of a batch, one per lane;
 /// stores lanes `0..bt.n`.
@@ -266,7 +274,7 @@ unsafe fn lanes_batch<F: Lanes<W>, const W: usize>(
     inp: &PairInputs,
     par: &crate::species::ContactParams,
     bt: &Batch<W>,
-    hist: &mut [History],
+    springs: &mut SpringsMut,
     out: &mut [PairOut],
     couple: &mut [DVec3],
 ) -> bool {
@@ -317,13 +325,23 @@ unsafe fn lanes_batch<F: Lanes<W>, const W: usize>(
         dv: va - vb,
         w_rel: wa - wb,
     };
-    let mut h = {
-        let hs: [&History; W] = std::array::from_fn(|l| unsafe { hist.get_unchecked(bt.slot[l]) });
-        HistLanes {
-            sliding: F::load3(hs.map(|h| f64s(&h.sliding))),
-            rolling: F::load3(hs.map(|h| f64s(&h.rolling))),
-            torsion: F::load3(hs.map(|h| f64s(&h.torsion))),
+    // only the springs the law stretches are loaded and stored (the others
+    // are zero, or restored values the law leaves as they are)
+    let springs_at = |v: &[DVec3], on: bool| -> V<F> {
+        if on {
+            // SAFETY: the caller's promise (the array has every slot)
+            unsafe { F::load3(std::array::from_fn(|l| f64s(v.get_unchecked(bt.slot[l])))) }
+        } else {
+            V::zero()
         }
+    };
+    let use_s = par.mu_s != 0.0;
+    let use_r = par.mu_r != 0.0;
+    let use_t = par.mu_t != 0.0;
+    let mut h = HistLanes {
+        sliding: springs_at(springs.sliding, use_s),
+        rolling: springs_at(springs.rolling, use_r),
+        torsion: springs_at(springs.torsion, use_t),
     };
     let (force, cpl) = law::lanes::evaluate(par, &kin, &mut h, inp.dt);
     let tp = cpl + l_p.cross(force);
@@ -333,18 +351,24 @@ unsafe fn lanes_batch<F: Lanes<W>, const W: usize>(
     let slot = |l: usize| bt.slot[l];
     let dst = |f: &dyn Fn(usize) -> *mut f64| -> [*mut f64; W] { std::array::from_fn(f) };
     let outp = out.as_mut_ptr();
-    let cplp = couple.as_mut_ptr();
-    let histp = hist.as_mut_ptr();
     let n = bt.n;
     use std::ptr::addr_of_mut;
     let f3 = |p: *mut DVec3| p as *mut f64;
     F::store3(force, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).f))), n);
     F::store3(tp, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).tp))), n);
     F::store3(ti, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).ti))), n);
-    F::store3(cpl, dst(&|l| f3(cplp.add(slot(l)))), n);
-    let hp = |l: usize| histp.add(slot(l));
-    F::store3(h.sliding, dst(&|l| f3(addr_of_mut!((*hp(l)).sliding))), n);
-    F::store3(h.rolling, dst(&|l| f3(addr_of_mut!((*hp(l)).rolling))), n);
-    F::store3(h.torsion, dst(&|l| f3(addr_of_mut!((*hp(l)).torsion))), n);
+    if !couple.is_empty() {
+        let cplp = couple.as_mut_ptr();
+        F::store3(cpl, dst(&|l| f3(cplp.add(slot(l)))), n);
+    }
+    let put = |v: &mut [DVec3], x: V<F>, on: bool| {
+        if on {
+            let p = v.as_mut_ptr();
+            F::store3(x, dst(&|l| f3(p.add(slot(l)))), n);
+        }
+    };
+    put(springs.sliding, h.sliding, use_s);
+    put(springs.rolling, h.rolling, use_r);
+    put(springs.torsion, h.torsion, use_t);
     flag
 }

@@ -34,6 +34,7 @@
 //! - `config`: [`SimConfig`] and the choice of pair kernel;
 //! - `kernel`: the contact law on one pair or one particle-wall contact;
 //! - `lanes`: the lane driver of the pair kernel;
+//! - `springs`: the history springs of the pair slots, an array per kind in use;
 //! - `store`: the [`Simulation`] struct and its contact storage, [`Timings`];
 //! - `contacts`: [`ContactView`] and [`Simulation::for_each_contact`];
 //! - `check`: the overlap and finiteness check after a step;
@@ -51,6 +52,7 @@ mod kernel;
 mod lanes;
 mod parallel;
 mod rebuild;
+mod springs;
 mod store;
 
 pub use config::{KernelKind, SimConfig};
@@ -68,6 +70,7 @@ use crate::walls::FlatWall;
 use config::uniform_params;
 use glam::DVec3;
 use kernel::WallSlot;
+use springs::PairSprings;
 use std::sync::Arc;
 
 impl Simulation {
@@ -146,6 +149,7 @@ impl Simulation {
         let n = particles.len();
         let nw = walls.len();
         let uniform = uniform_params(&species);
+        let used = springs::used_kinds(&species);
         let kernel = match (&uniform, cfg.simd) {
             (Some(_), true) => KernelKind::best_lanes(cfg.avx512),
             _ => KernelKind::Scalar,
@@ -159,7 +163,8 @@ impl Simulation {
             uniform,
             walls,
             touching: Vec::new(),
-            hist: Vec::new(),
+            springs: PairSprings::new(used),
+            couples: used[1] || used[2],
             out: Vec::new(),
             couple: Vec::new(),
             wall_slots: vec![WallSlot::default(); n * nw],
@@ -211,9 +216,9 @@ impl Simulation {
             .pairs
             .iter()
             .zip(&self.touching)
-            .zip(&self.hist)
-            .filter(|((_, &t), _)| t)
-            .map(|((&[a, b], _), h)| (p.id[a as usize], p.id[b as usize], *h))
+            .enumerate()
+            .filter(|(_, (_, &t))| t)
+            .map(|(k, (&[a, b], _))| (p.id[a as usize], p.id[b as usize], self.springs.get(k)))
             .collect();
         pair_history.sort_by_key(|&(a, b, _)| (a, b));
         let nw = self.walls.len();
@@ -250,7 +255,7 @@ impl Simulation {
             let key = pair_key(a, b);
             if let Ok(pos) = keyed.binary_search_by_key(&key, |&(k, _)| k) {
                 let k = keyed[pos].1;
-                self.hist[k] = h;
+                self.springs.set(k, &h);
                 self.touching[k] = true;
             }
         }
@@ -343,7 +348,7 @@ impl Simulation {
         let contacts = b(&self.pairs)
             + b(&self.view)
             + b(&self.touching)
-            + b(&self.hist)
+            + self.springs.bytes()
             + b(&self.out)
             + b(&self.couple)
             + b(&self.wall_slots)
@@ -381,7 +386,7 @@ impl Simulation {
         let key = pair_key(id_a.min(id_b), id_a.max(id_b));
         for (k, &[a, b]) in self.pairs.iter().enumerate() {
             if pair_key(p.id[a as usize], p.id[b as usize]) == key {
-                self.hist[k] = h;
+                self.springs.set(k, &h);
                 self.touching[k] = true;
                 return true;
             }

@@ -19,6 +19,10 @@ impl<T> Shared<T> {
     pub(super) fn new(v: &mut [T]) -> Self {
         Shared(v.as_mut_ptr(), v.len())
     }
+    /// True when the slice has no elements.
+    pub(super) fn is_empty(&self) -> bool {
+        self.1 == 0
+    }
     /// Elements `lo..hi`, mutably.
     /// # Safety
     /// Ranges used at the same time must be disjoint.

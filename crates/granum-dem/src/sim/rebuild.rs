@@ -25,12 +25,13 @@ impl Simulation {
         // remember the springs by ids
         let old: Vec<(u32, u32, History)> = {
             let p = &self.particles;
+            let sp = &self.springs;
             self.pairs
                 .iter()
                 .zip(&self.touching)
-                .zip(&self.hist)
-                .filter(|((_, &t), _)| t)
-                .map(|((&[a, b], _), h)| (p.id[a as usize], p.id[b as usize], *h))
+                .enumerate()
+                .filter(|(_, (_, &t))| t)
+                .map(|(k, (&[a, b], _))| (p.id[a as usize], p.id[b as usize], sp.get(k)))
                 .collect()
         };
         if self.cfg.spatial_sort {
@@ -100,18 +101,22 @@ impl Simulation {
         {
             // fresh contact storage (all zero), filled in parallel
             keep_len(&mut self.touching, m);
-            keep_len(&mut self.hist, m);
+            self.springs.set_len(m);
             keep_len(&mut self.out, m);
-            keep_len(&mut self.couple, m);
-            let (st, sh) = (Shared::new(&mut self.touching), Shared::new(&mut self.hist));
+            if self.couples {
+                keep_len(&mut self.couple, m);
+            }
+            let (st, sh) = (Shared::new(&mut self.touching), self.springs.shared());
             let (so, sc) = (Shared::new(&mut self.out), Shared::new(&mut self.couple));
             chunks(pool, m, 4 * PAIR_CHUNK, |lo, hi| {
                 // SAFETY: chunks are disjoint
                 unsafe {
                     st.range(lo, hi).fill(false);
-                    sh.range(lo, hi).fill(History::ZERO);
+                    sh.range(lo, hi).fill_zero();
                     so.range(lo, hi).fill(PairOut::default());
-                    sc.range(lo, hi).fill(DVec3::ZERO);
+                    if !sc.is_empty() {
+                        sc.range(lo, hi).fill(DVec3::ZERO);
+                    }
                 }
                 false
             });
@@ -119,7 +124,7 @@ impl Simulation {
         // carry the old springs over: find P by id, then I by id in P's run
         if !old.is_empty() {
             let (index_of, unique) = IdIndex::new(&p.id);
-            let (sh, st) = (Shared::new(&mut self.hist), Shared::new(&mut self.touching));
+            let (sh, st) = (self.springs.shared(), Shared::new(&mut self.touching));
             let p_start = &p_start;
             let ochunk = chunk_len(old.len(), self.cfg.threads, 4 * PARTICLE_CHUNK);
             // with repeated ids two springs could land in one slot: then serially
@@ -134,7 +139,7 @@ impl Simulation {
                         // SAFETY: with unique ids each spring goes to its own slot;
                         // otherwise this runs on one thread
                         unsafe {
-                            *sh.at(k) = h;
+                            sh.set(k, &h);
                             *st.at(k) = true;
                         }
                     }
@@ -190,7 +195,7 @@ fn refill<T: Clone>(v: &mut Vec<T>, m: usize, x: T) {
 /// Gives `v` length `m` with a capacity close to `m` (as [`refill`]); the
 /// contents are to be overwritten by the caller (only elements beyond the old
 /// length are written here).
-fn keep_len<T: Clone + Default>(v: &mut Vec<T>, m: usize) {
+pub(super) fn keep_len<T: Clone + Default>(v: &mut Vec<T>, m: usize) {
     if v.capacity() < m || v.capacity() > m + m / 4 + 64 {
         *v = Vec::new();
         v.reserve_exact(m + m / 16);

@@ -4,7 +4,7 @@
 
 use super::config::{KernelKind, SimConfig};
 use super::kernel::{PairOut, WallSlot};
-use crate::law::History;
+use super::springs::PairSprings;
 use crate::neighbor::NeighborList;
 use crate::particles::Particles;
 use crate::species::SpeciesTable;
@@ -40,7 +40,11 @@ pub struct Simulation {
     /// Slot of the t-th pair in list (build) order.
     pub(super) view: Vec<u32>,
     pub(super) touching: Vec<bool>,
-    pub(super) hist: Vec<History>,
+    /// The springs per slot, an array per kind of spring in use.
+    pub(super) springs: PairSprings,
+    /// Whether a contact can have a couple (some species pair has rolling or
+    /// torsion friction); without, `couple` stays empty and reads as zero.
+    pub(super) couples: bool,
     pub(super) out: Vec<PairOut>,
     pub(super) couple: Vec<DVec3>,
     /// Flat-wall slots, `walls.len()` per particle, in rows that stay put
