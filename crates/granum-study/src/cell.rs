@@ -701,13 +701,49 @@ fn insert(
     }
 }
 
+/// Hashes the integer cell keys of [`InsertGrid`] with a multiply-rotate
+/// mix: the insertion probes 27 cells per attempt, and the standard
+/// library's DoS-resistant hasher made it a second or more per pour stage.
+/// Lookups give the same answers whatever the hash, so the insertion is
+/// unchanged.
+#[derive(Default, Clone, Copy)]
+struct BuildCellHasher;
+
+impl std::hash::BuildHasher for BuildCellHasher {
+    type Hasher = CellHasher;
+    fn build_hasher(&self) -> CellHasher {
+        CellHasher(0)
+    }
+}
+
+/// See [`BuildCellHasher`].
+struct CellHasher(u64);
+
+impl std::hash::Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_i64(&mut self, x: i64) {
+        self.write_u64(x as u64);
+    }
+    fn write_u64(&mut self, x: u64) {
+        const K: u64 = 0x9e37_79b9_7f4a_7c15;
+        self.0 = (self.0.rotate_left(26) ^ x).wrapping_mul(K);
+    }
+}
+
 /// A hash grid for the insertion overlap test, periodic in y.
 struct InsertGrid {
     cell: f64,
     ny: i64,
     cell_y: f64,
     length: f64,
-    map: HashMap<(i64, i64, i64), Vec<u32>>,
+    map: HashMap<(i64, i64, i64), Vec<u32>, BuildCellHasher>,
 }
 
 impl InsertGrid {
@@ -718,7 +754,7 @@ impl InsertGrid {
             ny,
             cell_y: length / ny as f64,
             length,
-            map: HashMap::new(),
+            map: HashMap::default(),
         }
     }
     fn key(&self, x: DVec3) -> (i64, i64, i64) {
