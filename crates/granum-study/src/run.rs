@@ -92,6 +92,16 @@ pub enum RunError {
         /// The run's scenario file.
         scenario: PathBuf,
     },
+    /// The state to start from holds a finished run: nothing is left to run.
+    #[error(
+        "{path}: this state is of a finished run (stage done), so there is nothing left \
+         to run from it; start from a stage file (stage_walls.bin, stage_fill.bin) or \
+         from a checkpoint written before the end (checkpoint.prev.bin may be one)"
+    )]
+    FromFinished {
+        /// The state file.
+        path: PathBuf,
+    },
     /// There is no checkpoint to resume from.
     #[error("{dir}: no checkpoint to resume from")]
     NoCheckpoint {
@@ -478,6 +488,9 @@ pub fn run_cell(
             None => CellRun::start(spec.clone())?,
             Some(f) => {
                 let (run, _) = decode_checkpoint(f, &spec, None, sampler)?;
+                if run.stage == Stage::Done {
+                    return Err(RunError::FromFinished { path: f.clone() });
+                }
                 if let Some(cb) = opts.notice.as_mut() {
                     cb(&format!(
                         "starting from {} (stage {}, {} particles)",

@@ -242,6 +242,19 @@ fn shear_stage_starts_at_time_zero_and_lasts_shear_time() {
     let first_shear = ts.lines().find(|l| l.starts_with("shear,")).unwrap();
     let t: f64 = first_shear.split(',').nth(1).unwrap().parse().unwrap();
     assert!(t < 1.0 + dt, "first shear row at t = {t}");
+    // a new run started from the finished state has nothing to run: it says so
+    let again = tempfile::tempdir().unwrap();
+    let from = dir.path().join("checkpoint.bin");
+    let opts = RunOptions {
+        from: Some(from.clone()),
+        ..Default::default()
+    };
+    let err = run_cell(again.path(), &scn, &mut NoSampler, opts).unwrap_err();
+    assert!(
+        matches!(&err, granum_study::run::RunError::FromFinished { path } if *path == from),
+        "{err}"
+    );
+    assert!(err.to_string().contains("finished run"), "{err}");
 }
 
 /// A checkpoint written by a version whose resolved scenario text differs
