@@ -133,7 +133,7 @@ pub struct CellSpeed {
     pub neighbour_pct: f64,
     /// Integration, %.
     pub integrate_pct: f64,
-    /// Verlet list builds so far.
+    /// Verlet list builds during the timed steps.
     pub list_builds: u64,
     /// Peak resident memory of the process per particle, bytes (0 where unknown).
     pub peak_bytes_per_particle: f64,
@@ -162,9 +162,51 @@ pub fn cell_speed(
     spatial_sort: bool,
     kernel: KernelChoice,
 ) -> Result<CellSpeed, BenchError> {
-    let mut sim = reference_simulation(data, model, threads, spatial_sort, kernel)?;
+    let sim = reference_simulation(data, model, threads, spatial_sort, kernel)?;
+    time_engine(sim, threads, steps, warmup)
+}
+
+/// The engine alone on a run's saved state (a checkpoint or stage file): the
+/// simulation exactly as `run` restores it (the state's own scenario: its dt,
+/// skins, flat walls, friction and wall velocities), stepped with nothing
+/// else (no CG, time series or checkpoints). What `bench point --from` on
+/// the same file adds to it is the cost of the run loop.
+pub fn state_speed(
+    path: &std::path::Path,
+    threads: usize,
+    steps: u64,
+    warmup: u64,
+    kernel: KernelChoice,
+) -> Result<CellSpeed, BenchError> {
+    let (_, run) = crate::run::read_state(path, threads)?;
+    if run.stage == crate::cell::Stage::Done {
+        return Err(RunError::FromFinished {
+            path: path.to_path_buf(),
+        }
+        .into());
+    }
+    let sim = run.sim;
+    let mut cfg = sim.config().clone();
+    kernel.apply(&mut cfg);
+    if (cfg.simd, cfg.avx512) == (sim.config().simd, sim.config().avx512) {
+        return time_engine(sim, threads, steps, warmup);
+    }
+    let (state, species, walls) = (sim.state(), sim.species().clone(), sim.walls().to_vec());
+    drop(sim);
+    let sim = granum_dem::Simulation::from_state(cfg, state, species, walls)?;
+    time_engine(sim, threads, steps, warmup)
+}
+
+/// Times `steps` steps of `sim` after `warmup` untimed ones.
+fn time_engine(
+    mut sim: granum_dem::Simulation,
+    threads: usize,
+    steps: u64,
+    warmup: u64,
+) -> Result<CellSpeed, BenchError> {
     sim.run(warmup)?;
     let before = sim.timings();
+    let builds = sim.neighbor_builds();
     let t0 = Instant::now();
     sim.run(steps)?;
     let secs = t0.elapsed().as_secs_f64();
@@ -182,7 +224,7 @@ pub fn cell_speed(
         pair_forces_pct: share(after.forces, before.forces),
         neighbour_pct: share(after.neighbor, before.neighbor),
         integrate_pct: share(after.integrate, before.integrate),
-        list_builds: sim.neighbor_builds(),
+        list_builds: sim.neighbor_builds() - builds,
         peak_bytes_per_particle: peak_rss_bytes() as f64 / n as f64,
     })
 }

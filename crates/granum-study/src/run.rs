@@ -918,6 +918,23 @@ pub fn same_scenario(a: &str, b: &str) -> bool {
         )
 }
 
+/// A run's saved state (a checkpoint or a stage file) restored with its own
+/// scenario, as `run` would continue it on `threads` threads (the CG
+/// sampler's part of the file is not read).
+pub fn read_state(path: &Path, threads: usize) -> Result<(Scenario, CellRun), RunError> {
+    let bytes = container::read(path, CHECKPOINT_KIND, &[CHECKPOINT_VERSION])?;
+    let st = |source: StateError| RunError::State {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut d = Decoder::new(&bytes);
+    let saved = d.get_str().map_err(|e| st(e.into()))?;
+    let scn = Scenario::from_toml_str(saved, &path.display().to_string())?;
+    let state = decode_cell_state(&mut d).map_err(st)?;
+    let run = CellRun::restore(cell_spec(&scn, threads), state)?;
+    Ok((scn, run))
+}
+
 /// Decodes a checkpoint; with `resolved` given, refuses one that belongs to
 /// another scenario.
 fn decode_checkpoint(

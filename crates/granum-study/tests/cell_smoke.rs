@@ -133,6 +133,17 @@ fn kill_and_resume_is_bit_identical() {
             run_cell(dir.path(), &scn, &mut NoSampler, opts).unwrap(),
             RunOutcome::Interrupted
         );
+        // what `bench cell --from` steps: the saved state, restored as it is
+        let saved = checkpoint_state(dir.path());
+        let (own, restored) =
+            granum_study::run::read_state(&dir.path().join("checkpoint.bin"), 2).unwrap();
+        assert_eq!(own, scn, "the state's own scenario");
+        assert_eq!(restored.stage, saved.stage);
+        assert_eq!(
+            granum_study::checkpoint::state_digest(&restored.sim.state()),
+            granum_study::checkpoint::state_digest(&saved.sim),
+            "read_state after checkpoint {k}"
+        );
         let RunOutcome::Finished(b) =
             run_cell(dir.path(), &scn, &mut NoSampler, RunOptions::default()).unwrap()
         else {

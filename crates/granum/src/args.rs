@@ -515,8 +515,16 @@ pub struct IngestBenchArgs {
 #[derive(Args)]
 pub struct CellBenchArgs {
     /// LAMMPS write_data file (atom style sphere; type 2 = fixed wall).
-    #[arg(long)]
-    pub lammps_data: PathBuf,
+    #[arg(long, required_unless_present = "from", conflicts_with = "from")]
+    pub lammps_data: Option<PathBuf>,
+    /// Instead of the reference case: a run's saved state (checkpoint.bin,
+    /// checkpoint.prev.bin, stage_fill.bin), stepped by the engine alone
+    /// exactly as `run` restores it (the state's own scenario: dt, skins,
+    /// flat walls, friction, wall velocities), with no CG, time series or
+    /// checkpoints; `bench point --from` the same file times it through
+    /// the run loop.
+    #[arg(long, conflicts_with_all = ["model", "no_sort"])]
+    pub from: Option<PathBuf>,
     /// Timed steps.
     #[arg(long, default_value_t = 10000)]
     pub steps: u64,

@@ -64,23 +64,36 @@ fn cg(a: CgBenchArgs) -> Result<()> {
 
 fn cell(a: CellBenchArgs) -> Result<()> {
     let model = a.model.model();
-    let data = read_data(&a.lammps_data)?;
+    let data = match &a.lammps_data {
+        Some(p) => Some(read_data(p)?),
+        None => None,
+    };
+    let what = match &a.from {
+        Some(f) => format!("state {}", f.display()),
+        None => format!("{model:?}"),
+    };
     for &t in &a.threads {
         for k in &a.kernels {
-            let r = granum_study::bench::cell_speed(
-                &data,
-                model,
-                t,
-                a.steps,
-                a.warmup,
-                !a.no_sort,
-                k.choice(),
-            )?;
+            let r = match (&data, &a.from) {
+                (Some(data), _) => granum_study::bench::cell_speed(
+                    data,
+                    model,
+                    t,
+                    a.steps,
+                    a.warmup,
+                    !a.no_sort,
+                    k.choice(),
+                )?,
+                (None, Some(f)) => {
+                    granum_study::bench::state_speed(f, t, a.steps, a.warmup, k.choice())?
+                }
+                (None, None) => unreachable!("clap requires --lammps-data or --from"),
+            };
             println!(
-            "granum {:?} threads {} kernel {}: {:.3e} particle-steps/s ({} particles, {} steps, {:.2} s); \
+            "granum {} threads {} kernel {}: {:.3e} particle-steps/s ({} particles, {} steps, {:.2} s); \
              contacts per flow particle {:.3}; time: pair forces {:.0}%, neighbour search {:.0}%, \
              integration {:.0}%, other {:.0}%; {} list builds; peak memory {:.0} bytes/particle",
-            model,
+            what,
             t,
             r.kernel,
             r.particle_steps_per_s(),
