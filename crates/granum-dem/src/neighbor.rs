@@ -153,76 +153,180 @@ impl Cells<'_> {
     /// in the order of the cell loop: cell, neighbour cell (offsets −1, 0, +1
     /// per axis, z outermost), particle of the cell, particle of the neighbour.
     fn pairs(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
-        const TMP: usize = 256;
-        let mut tmp = [[0u32; 2]; TMP];
-        let (grid, start, members) = (self.grid, self.start, self.members);
-        let (pos, radius, kind, id) = (self.pos, self.radius, self.kind, self.id);
-        let (img, skin) = (self.img, self.skin);
-        for c in c0..c1 {
-            let own = &members[start[c] as usize..start[c + 1] as usize];
-            if own.is_empty() {
-                continue;
-            }
-            let cx = c % grid.n[0];
-            let cy = (c / grid.n[0]) % grid.n[1];
-            let cz = c / (grid.n[0] * grid.n[1]);
-            let (nz, mz) = grid.axis_neighbours(2, cz);
-            let (ny, my) = grid.axis_neighbours(1, cy);
-            let (nx, mx) = grid.axis_neighbours(0, cx);
-            for &oz in &nz[..mz] {
-                for &oy in &ny[..my] {
-                    for &ox in &nx[..mx] {
-                        let d = grid.index([ox, oy, oz]);
-                        if self.in_cell_order && d < c {
-                            continue;
-                        }
-                        let other = &members[start[d] as usize..start[d + 1] as usize];
-                        if own.len() * other.len() > TMP {
-                            for &a in own {
-                                let a = a as usize;
-                                let xa = pos[a];
-                                let ra = radius[a];
-                                let fa = kind[a] == Kind::Fixed;
-                                for &b in other {
-                                    let b = b as usize;
-                                    if b <= a || (fa && kind[b] == Kind::Fixed) {
-                                        continue;
-                                    }
-                                    let cut = ra + radius[b] + skin;
-                                    let dx = img.apply(xa - pos[b]);
-                                    if dx.length_squared() < cut * cut {
-                                        let (pp, ii) = if id[a] < id[b] { (a, b) } else { (b, a) };
-                                        out.push([pp as u32, ii as u32]);
-                                    }
-                                }
-                            }
-                            continue;
-                        }
-                        // the same tests without data-dependent branches: every
-                        // candidate is written, the count advances on a hit
-                        let mut len = 0;
-                        for &a in own {
-                            let a = a as usize;
-                            let xa = pos[a];
-                            let ra = radius[a];
-                            let fa = kind[a] == Kind::Fixed;
-                            for &b in other {
-                                let b = b as usize;
-                                let cut = ra + radius[b] + skin;
-                                let dx = img.apply(xa - pos[b]);
-                                let hit = (b > a)
-                                    & !(fa & (kind[b] == Kind::Fixed))
-                                    & (dx.length_squared() < cut * cut);
-                                let (pp, ii) = if id[a] < id[b] { (a, b) } else { (b, a) };
-                                tmp[len] = [pp as u32, ii as u32];
-                                len += hit as usize;
-                            }
-                        }
-                        out.extend_from_slice(&tmp[..len]);
+        let (grid, start) = (self.grid, self.start);
+        let [nx, ny, nz] = grid.n;
+        // Cells one away from every face of the grid have their 27 neighbours
+        // at fixed offsets, in the loop's order (z, then y, then x, each −1,
+        // 0, +1) and without wrapping or repeats; with particles in cell
+        // order the cells before c drop out, which leaves the offsets >= 0.
+        let mut offsets = [0isize; 27];
+        let mut n_off = 0;
+        for dz in -1isize..=1 {
+            for dy in -1isize..=1 {
+                for dx in -1isize..=1 {
+                    let off = (dz * ny as isize + dy) * nx as isize + dx;
+                    if !self.in_cell_order || off >= 0 {
+                        offsets[n_off] = off;
+                        n_off += 1;
                     }
                 }
             }
         }
+        let offsets = &offsets[..n_off];
+        let inner = |c: usize, n: usize| c >= 1 && c + 1 < n;
+        // Around an inner cell no difference needs the minimum image when
+        // each periodic axis has at least 5 cells: the particles of inner
+        // cells are not clamped into them, so their differences are below
+        // two cells, under half the period. With particles in cell order the
+        // members of a cell are a run of indices.
+        let straight = self.in_cell_order && (0..3).all(|k| !grid.periodic[k] || grid.n[k] >= 5);
+        let (mut cx, mut cy, mut cz) = (c0 % nx, (c0 / nx) % ny, c0 / (nx * ny));
+        for c in c0..c1 {
+            if start[c] != start[c + 1] {
+                if inner(cx, nx) && inner(cy, ny) && inner(cz, nz) {
+                    if straight {
+                        for &off in offsets {
+                            self.cell_pair_straight(c, (c as isize + off) as usize, out);
+                        }
+                    } else {
+                        for &off in offsets {
+                            self.cell_pair(c, (c as isize + off) as usize, out);
+                        }
+                    }
+                } else {
+                    let (zs, mz) = grid.axis_neighbours(2, cz);
+                    let (ys, my) = grid.axis_neighbours(1, cy);
+                    let (xs, mx) = grid.axis_neighbours(0, cx);
+                    for &oz in &zs[..mz] {
+                        for &oy in &ys[..my] {
+                            for &ox in &xs[..mx] {
+                                let d = grid.index([ox, oy, oz]);
+                                if !(self.in_cell_order && d < c) {
+                                    self.cell_pair(c, d, out);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            cx += 1;
+            if cx == nx {
+                cx = 0;
+                cy += 1;
+                if cy == ny {
+                    cy = 0;
+                    cz += 1;
+                }
+            }
+        }
+    }
+
+    /// [`Self::cell_pair`] for particles stored in cell order (a cell's
+    /// members are the indices `start[c]..start[c + 1]`, and those of a later
+    /// cell are all higher) and cells whose differences need no minimum
+    /// image: the same tests, so the same pairs in the same order.
+    #[inline(always)]
+    fn cell_pair_straight(&self, c: usize, d: usize, out: &mut Vec<[u32; 2]>) {
+        const TMP: usize = 256;
+        let start = self.start;
+        let (pos, radius, kind, id) = (self.pos, self.radius, self.kind, self.id);
+        let skin = self.skin;
+        let (a0, a1) = (start[c] as usize, start[c + 1] as usize);
+        let (b0, b1) = (start[d] as usize, start[d + 1] as usize);
+        if b0 == b1 {
+            return;
+        }
+        if b1 - b0 > TMP {
+            // a crowded cell (a grid capped at a few cells per particle)
+            return self.cell_pair(c, d, out);
+        }
+        let (pos_b, radius_b, kind_b, id_b) =
+            (&pos[b0..b1], &radius[b0..b1], &kind[b0..b1], &id[b0..b1]);
+        let mut tmp = [[0u32; 2]; TMP];
+        let mut len = 0;
+        for a in a0..a1 {
+            let xa = pos[a];
+            let ra = radius[a];
+            let fa = kind[a] == Kind::Fixed;
+            let ida = id[a];
+            // b > a: in the own cell the candidates after a, in a later cell all
+            let first = if c == d { a + 1 - b0 } else { 0 };
+            if len + (b1 - b0) > TMP {
+                out.extend_from_slice(&tmp[..len]);
+                len = 0;
+            }
+            for j in first..b1 - b0 {
+                let cut = ra + radius_b[j] + skin;
+                let dx = xa - pos_b[j];
+                let hit = !(fa & (kind_b[j] == Kind::Fixed)) & (dx.length_squared() < cut * cut);
+                let b = (b0 + j) as u32;
+                let pair = if ida < id_b[j] {
+                    [a as u32, b]
+                } else {
+                    [b, a as u32]
+                };
+                tmp[len] = pair;
+                len += hit as usize;
+            }
+        }
+        out.extend_from_slice(&tmp[..len]);
+    }
+
+    /// Appends the pairs between the particles of cell `c` and of cell `d`,
+    /// in the order particle of c, particle of d.
+    #[inline(always)]
+    fn cell_pair(&self, c: usize, d: usize, out: &mut Vec<[u32; 2]>) {
+        const TMP: usize = 256;
+        let (start, members) = (self.start, self.members);
+        let (pos, radius, kind, id) = (self.pos, self.radius, self.kind, self.id);
+        let (img, skin) = (self.img, self.skin);
+        let own = &members[start[c] as usize..start[c + 1] as usize];
+        let other = &members[start[d] as usize..start[d + 1] as usize];
+        if other.is_empty() {
+            return;
+        }
+        if own.len() * other.len() > TMP {
+            for &a in own {
+                let a = a as usize;
+                let xa = pos[a];
+                let ra = radius[a];
+                let fa = kind[a] == Kind::Fixed;
+                for &b in other {
+                    let b = b as usize;
+                    if b <= a || (fa && kind[b] == Kind::Fixed) {
+                        continue;
+                    }
+                    let cut = ra + radius[b] + skin;
+                    let dx = img.apply(xa - pos[b]);
+                    if dx.length_squared() < cut * cut {
+                        let (pp, ii) = if id[a] < id[b] { (a, b) } else { (b, a) };
+                        out.push([pp as u32, ii as u32]);
+                    }
+                }
+            }
+            return;
+        }
+        // the same tests without data-dependent branches: every candidate is
+        // written, the count advances on a hit
+        let mut tmp = [[0u32; 2]; TMP];
+        let mut len = 0;
+        for &a in own {
+            let a = a as usize;
+            let xa = pos[a];
+            let ra = radius[a];
+            let fa = kind[a] == Kind::Fixed;
+            for &b in other {
+                let b = b as usize;
+                let cut = ra + radius[b] + skin;
+                let dx = img.apply(xa - pos[b]);
+                let hit =
+                    (b > a) & !(fa & (kind[b] == Kind::Fixed)) & (dx.length_squared() < cut * cut);
+                let (pp, ii) = if id[a] < id[b] { (a, b) } else { (b, a) };
+                tmp[len] = [pp as u32, ii as u32];
+                len += hit as usize;
+            }
+        }
+        out.extend_from_slice(&tmp[..len]);
     }
 }
 
@@ -285,6 +389,19 @@ impl NeighborList {
     /// [`Self::build`], over slabs of cells in parallel in `pool`; the list is
     /// the same, in the same order.
     pub fn build_par(&mut self, p: &Particles, domain: &Domain, pool: Option<&rayon::ThreadPool>) {
+        self.build_with(p, domain, pool, false);
+    }
+
+    /// [`Self::build_par`]; `general` takes the general cell loop even for
+    /// particles in cell order (tests: the shortcuts list the same pairs in
+    /// the same order).
+    fn build_with(
+        &mut self,
+        p: &Particles,
+        domain: &Domain,
+        pool: Option<&rayon::ThreadPool>,
+        general: bool,
+    ) {
         let n = p.len();
         let grid = CellGrid::new(&p.pos, domain, 2.0 * p.max_radius() + self.skin);
         let ncell = grid.len();
@@ -311,7 +428,7 @@ impl NeighborList {
         // Particles stored in cell order (spatial sorting): a cell before c
         // holds only lower indices, so it contributes no pair (b > a) to c and
         // is skipped; the pairs and their order are the same as without the skip.
-        let in_cell_order = cell_of.windows(2).all(|w| w[0] <= w[1]);
+        let in_cell_order = !general && cell_of.windows(2).all(|w| w[0] <= w[1]);
         drop(cell_of);
         let cells = Cells {
             grid: &grid,
@@ -364,5 +481,62 @@ impl NeighborList {
     /// Forgets the reference positions, forcing a rebuild at the next check.
     pub fn invalidate(&mut self) {
         self.x_ref.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Particles at random (overlaps allowed), some fixed, in a box periodic
+    /// in y, stored in cell order as after the spatial sort.
+    fn sorted_cloud(n: usize, ly: f64) -> (Particles, Domain) {
+        let mut rng = granum_rng::SplitMix64::new(9);
+        let mut p = Particles::new();
+        for _ in 0..n {
+            let x = DVec3::new(
+                rng.range(-8.0, 8.0),
+                rng.range(0.0, ly),
+                rng.range(0.0, 12.0),
+            );
+            let kind = if rng.range(0.0, 1.0) < 0.2 {
+                Kind::Fixed
+            } else {
+                Kind::Free
+            };
+            p.add_with_mass(x, rng.range(0.44, 0.56), 1.0, 0, kind);
+        }
+        let domain = Domain::new(
+            DVec3::new(-20.0, 0.0, -20.0),
+            DVec3::new(20.0, ly, 40.0),
+            [false, true, false],
+        );
+        let order = NeighborList::cell_order(&p, &domain, 0.2);
+        p.permute(&order);
+        (p, domain)
+    }
+
+    #[test]
+    fn the_shortcuts_for_sorted_particles_list_the_general_loop_pairs_in_its_order() {
+        // 5+ cells along y (no minimum image around inner cells) and 2
+        // (every difference may need it)
+        for ly in [9.0, 2.7] {
+            let (p, domain) = sorted_cloud(3000, ly);
+            let mut fast = NeighborList::new(0.2);
+            fast.build(&p, &domain);
+            let mut general = NeighborList::new(0.2);
+            general.build_with(&p, &domain, None, true);
+            assert!(fast.pairs.len() > 3000, "{} pairs", fast.pairs.len());
+            assert_eq!(fast.pairs, general.pairs, "ly = {ly}");
+            // and every pair is a real candidate: no fixed-fixed, gap below the skin
+            let img = domain.image();
+            for &[a, b] in &fast.pairs {
+                let (a, b) = (a as usize, b as usize);
+                assert!(p.id[a] < p.id[b]);
+                assert!(!(p.kind[a] == Kind::Fixed && p.kind[b] == Kind::Fixed));
+                let gap = img.apply(p.pos[a] - p.pos[b]).length() - p.radius[a] - p.radius[b];
+                assert!(gap < 0.2, "gap {gap}");
+            }
+        }
     }
 }
