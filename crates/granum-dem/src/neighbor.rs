@@ -150,8 +150,10 @@ struct Cells<'a> {
 
 impl Cells<'_> {
     /// Appends the pairs of cells `c0..c1` (linear index, x fastest) to `out`,
-    /// in the order of the cell loop: cell, neighbour cell (offsets −1, 0, +1
-    /// per axis, z outermost), particle of the cell, particle of the neighbour.
+    /// cell by cell. Within a cell the order depends on the path (inner
+    /// cells of sorted particles go by rows); nothing downstream depends on
+    /// it: the simulation sorts its slots by P and the id of I, and visits
+    /// contacts by id.
     fn pairs(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
         let (grid, start) = (self.grid, self.start);
         let [nx, ny, nz] = grid.n;
@@ -185,9 +187,7 @@ impl Cells<'_> {
             if start[c] != start[c + 1] {
                 if inner(cx, nx) && inner(cy, ny) && inner(cz, nz) {
                     if straight {
-                        for &off in offsets {
-                            self.cell_pair_straight(c, (c as isize + off) as usize, out);
-                        }
+                        self.cell_rows(c, nx, nx * ny, out);
                     } else {
                         for &off in offsets {
                             self.cell_pair(c, (c as isize + off) as usize, out);
@@ -221,55 +221,67 @@ impl Cells<'_> {
         }
     }
 
-    /// [`Self::cell_pair`] for particles stored in cell order (a cell's
-    /// members are the indices `start[c]..start[c + 1]`, and those of a later
-    /// cell are all higher) and cells whose differences need no minimum
-    /// image: the same tests, so the same pairs in the same order.
+    /// The pairs of the particles of inner cell `c` with the particles after
+    /// them in the 14 cells from c on (the rest of c and the next cell, then
+    /// three cells of the next row and nine of the next layer): for particles
+    /// stored in cell order these are five runs of consecutive indices, and
+    /// around an inner cell no difference needs the minimum image.
     #[inline(always)]
-    fn cell_pair_straight(&self, c: usize, d: usize, out: &mut Vec<[u32; 2]>) {
-        const TMP: usize = 256;
+    fn cell_rows(&self, c: usize, nx: usize, nxy: usize, out: &mut Vec<[u32; 2]>) {
         let start = self.start;
+        let (pos, radius, kind) = (self.pos, self.radius, self.kind);
+        let row = |d: usize| start[d - 1] as usize..start[d + 2] as usize;
+        let rows = [
+            row(c + nx),
+            row(c + nxy - nx),
+            row(c + nxy),
+            row(c + nxy + nx),
+        ];
+        let own_end = start[c + 2] as usize;
+        for a in start[c] as usize..start[c + 1] as usize {
+            let (xa, ra, fa) = (pos[a], radius[a], kind[a] == Kind::Fixed);
+            self.run_pairs(a, xa, ra, fa, a + 1..own_end, out);
+            for r in &rows {
+                self.run_pairs(a, xa, ra, fa, r.clone(), out);
+            }
+        }
+    }
+
+    /// Appends the pairs of particle `a` with the particles `run` (all after
+    /// it, no minimum image needed): the tests of [`Self::cell_pair`].
+    #[inline(always)]
+    fn run_pairs(
+        &self,
+        a: usize,
+        xa: DVec3,
+        ra: f64,
+        fa: bool,
+        run: std::ops::Range<usize>,
+        out: &mut Vec<[u32; 2]>,
+    ) {
+        const TMP: usize = 64;
         let (pos, radius, kind, id) = (self.pos, self.radius, self.kind, self.id);
         let skin = self.skin;
-        let (a0, a1) = (start[c] as usize, start[c + 1] as usize);
-        let (b0, b1) = (start[d] as usize, start[d + 1] as usize);
-        if b0 == b1 {
-            return;
-        }
-        if b1 - b0 > TMP {
-            // a crowded cell (a grid capped at a few cells per particle)
-            return self.cell_pair(c, d, out);
-        }
-        let (pos_b, radius_b, kind_b, id_b) =
-            (&pos[b0..b1], &radius[b0..b1], &kind[b0..b1], &id[b0..b1]);
-        let mut tmp = [[0u32; 2]; TMP];
-        let mut len = 0;
-        for a in a0..a1 {
-            let xa = pos[a];
-            let ra = radius[a];
-            let fa = kind[a] == Kind::Fixed;
-            let ida = id[a];
-            // b > a: in the own cell the candidates after a, in a later cell all
-            let first = if c == d { a + 1 - b0 } else { 0 };
-            if len + (b1 - b0) > TMP {
-                out.extend_from_slice(&tmp[..len]);
-                len = 0;
-            }
-            for j in first..b1 - b0 {
-                let cut = ra + radius_b[j] + skin;
-                let dx = xa - pos_b[j];
-                let hit = !(fa & (kind_b[j] == Kind::Fixed)) & (dx.length_squared() < cut * cut);
-                let b = (b0 + j) as u32;
-                let pair = if ida < id_b[j] {
-                    [a as u32, b]
+        let ida = id[a];
+        let mut lo = run.start;
+        while lo < run.end {
+            let hi = (lo + TMP).min(run.end);
+            let mut tmp = [[0u32; 2]; TMP];
+            let mut len = 0;
+            for b in lo..hi {
+                let cut = ra + radius[b] + skin;
+                let dx = xa - pos[b];
+                let hit = !(fa & (kind[b] == Kind::Fixed)) & (dx.length_squared() < cut * cut);
+                tmp[len] = if ida < id[b] {
+                    [a as u32, b as u32]
                 } else {
-                    [b, a as u32]
+                    [b as u32, a as u32]
                 };
-                tmp[len] = pair;
                 len += hit as usize;
             }
+            out.extend_from_slice(&tmp[..len]);
+            lo = hi;
         }
-        out.extend_from_slice(&tmp[..len]);
     }
 
     /// Appends the pairs between the particles of cell `c` and of cell `d`,
@@ -387,14 +399,13 @@ impl NeighborList {
     }
 
     /// [`Self::build`], over slabs of cells in parallel in `pool`; the list is
-    /// the same, in the same order.
+    /// the same, in the same order, whatever the pool.
     pub fn build_par(&mut self, p: &Particles, domain: &Domain, pool: Option<&rayon::ThreadPool>) {
         self.build_with(p, domain, pool, false);
     }
 
     /// [`Self::build_par`]; `general` takes the general cell loop even for
-    /// particles in cell order (tests: the shortcuts list the same pairs in
-    /// the same order).
+    /// particles in cell order (tests: the shortcuts list the same pairs).
     fn build_with(
         &mut self,
         p: &Particles,
@@ -427,7 +438,7 @@ impl NeighborList {
         drop(fill);
         // Particles stored in cell order (spatial sorting): a cell before c
         // holds only lower indices, so it contributes no pair (b > a) to c and
-        // is skipped; the pairs and their order are the same as without the skip.
+        // is skipped; the pairs are the same as without the skip.
         let in_cell_order = !general && cell_of.windows(2).all(|w| w[0] <= w[1]);
         drop(cell_of);
         let cells = Cells {
@@ -517,7 +528,7 @@ mod tests {
     }
 
     #[test]
-    fn the_shortcuts_for_sorted_particles_list_the_general_loop_pairs_in_its_order() {
+    fn the_shortcuts_for_sorted_particles_list_the_pairs_of_the_general_loop() {
         // 5+ cells along y (no minimum image around inner cells) and 2
         // (every difference may need it)
         for ly in [9.0, 2.7] {
@@ -527,7 +538,14 @@ mod tests {
             let mut general = NeighborList::new(0.2);
             general.build_with(&p, &domain, None, true);
             assert!(fast.pairs.len() > 3000, "{} pairs", fast.pairs.len());
-            assert_eq!(fast.pairs, general.pairs, "ly = {ly}");
+            // the same pairs (the order is free: slots are sorted after the build)
+            let set = |l: &NeighborList| {
+                let mut v = l.pairs.clone();
+                v.sort_unstable();
+                v
+            };
+            assert_eq!(set(&fast), set(&general), "ly = {ly}");
+            assert_eq!(fast.pairs.len(), general.pairs.len());
             // and every pair is a real candidate: no fixed-fixed, gap below the skin
             let img = domain.image();
             for &[a, b] in &fast.pairs {

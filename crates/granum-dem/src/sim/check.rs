@@ -35,8 +35,7 @@ impl Simulation {
             }
         };
         let img = cfg.domain.image();
-        for &k in &self.view {
-            let k = k as usize;
+        for k in self.slots_by_id() {
             if self.touching[k] {
                 let [a, b] = self.pairs[k];
                 let (a, b) = (a as usize, b as usize);

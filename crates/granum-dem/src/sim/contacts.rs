@@ -43,12 +43,54 @@ pub struct ContactView {
 }
 
 impl Simulation {
-    /// Calls `f` for every active contact (pairs in list order, then walls by particle).
+    /// Particle indices in the order of their ids (repeated ids, possible in a
+    /// hand-built set, in index order).
+    pub(super) fn by_id(&self) -> Vec<u32> {
+        let ids = &self.particles.id;
+        let n = ids.len();
+        let max = ids.iter().copied().max().unwrap_or(0) as usize;
+        if max > 4 * n + 1024 {
+            let mut v: Vec<u32> = (0..n as u32).collect();
+            v.sort_by_key(|&k| ids[k as usize]);
+            return v;
+        }
+        // counting sort by id (stable)
+        let mut start = vec![0u32; max + 2];
+        for &id in ids {
+            start[id as usize + 1] += 1;
+        }
+        for k in 0..=max {
+            start[k + 1] += start[k];
+        }
+        let mut v = vec![0u32; n];
+        for (k, &id) in ids.iter().enumerate() {
+            v[start[id as usize] as usize] = k as u32;
+            start[id as usize] += 1;
+        }
+        v
+    }
+
+    /// The slots of the listed pairs, by the id of P and then of I (the
+    /// order does not depend on how the particles are stored or how the
+    /// list was built).
+    pub(super) fn slots_by_id(&self) -> impl Iterator<Item = usize> + '_ {
+        let ps = &self.p_start;
+        self.by_id()
+            .into_iter()
+            .flat_map(move |a| ps[a as usize] as usize..ps[a as usize + 1] as usize)
+    }
+
+    /// Calls `f` for every active contact: particle pairs by the id of P,
+    /// then of I; then wall contacts by the id of the particle, then the wall.
     pub fn for_each_contact(&self, mut f: impl FnMut(ContactView)) {
         let p = &self.particles;
         let img = self.cfg.domain.image();
-        for &k in &self.view {
-            let k = k as usize;
+        let order = self.by_id();
+        let ps = &self.p_start;
+        for k in order
+            .iter()
+            .flat_map(|&a| ps[a as usize] as usize..ps[a as usize + 1] as usize)
+        {
             if !self.touching[k] {
                 continue;
             }
@@ -74,12 +116,14 @@ impl Simulation {
             });
         }
         let nw = self.walls.len();
-        for k in 0..self.particles.len() * nw {
-            let s = &self.wall_slots[self.wall_slot_index(k / nw, k % nw)];
+        for (a, w) in order
+            .iter()
+            .flat_map(|&a| (0..nw).map(move |w| (a as usize, w)))
+        {
+            let s = &self.wall_slots[self.wall_slot_index(a, w)];
             if !s.touching {
                 continue;
             }
-            let (a, w) = (k / nw, k % nw);
             let wall = &self.walls[w];
             let sdist = wall.distance(p.pos[a]);
             let n = -wall.outward_normal;

@@ -171,7 +171,6 @@ impl Simulation {
             wall_row: (0..n as u32).collect(),
             wall_touching: vec![false; n * nw],
             pairs: Vec::new(),
-            view: Vec::new(),
             p_start: Vec::new(),
             i_start: Vec::new(),
             i_list: Vec::new(),
@@ -346,7 +345,6 @@ impl Simulation {
             + b(&p.species)
             + b(&p.kind);
         let contacts = b(&self.pairs)
-            + b(&self.view)
             + b(&self.touching)
             + self.springs.bytes()
             + b(&self.out)

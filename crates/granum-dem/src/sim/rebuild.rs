@@ -91,10 +91,6 @@ impl Simulation {
         for (k, &t) in order.iter().enumerate() {
             self.pairs[k] = built[t as usize];
         }
-        refill(&mut self.view, m, 0);
-        for (k, &t) in order.iter().enumerate() {
-            self.view[t as usize] = k as u32;
-        }
         drop(order);
         drop(built);
         let pairs = &self.pairs;

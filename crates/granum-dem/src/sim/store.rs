@@ -21,9 +21,10 @@ use std::sync::Arc;
 /// and the couple (written only, for
 /// [`ContactView`](crate::sim::ContactView)). Slots are sorted by the index of
 /// P, then by the id of I, so the pairs where a particle is P are one
-/// contiguous run, already in the order of the gather; `view` keeps the
-/// order in which the list was built, which is the order of
-/// [`Simulation::for_each_contact`].
+/// contiguous run, already in the order of the gather;
+/// [`Simulation::for_each_contact`] visits the runs by the id of P, so its
+/// order depends neither on how the particles are stored nor on how the
+/// list was built.
 pub struct Simulation {
     pub(super) cfg: SimConfig,
     pub(super) particles: Particles,
@@ -37,8 +38,6 @@ pub struct Simulation {
     pub(super) nlist: NeighborList,
     /// (P, I) per slot.
     pub(super) pairs: Vec<[u32; 2]>,
-    /// Slot of the t-th pair in list (build) order.
-    pub(super) view: Vec<u32>,
     pub(super) touching: Vec<bool>,
     /// The springs per slot, an array per kind of spring in use.
     pub(super) springs: PairSprings,
