@@ -122,3 +122,46 @@ fn a_sliding_only_run_matches_the_full_law_with_zero_resistance() {
     assert_eq!(particle_bits(&one), particle_bits(&two));
     assert_eq!(spring_bits(&one), spring_bits(&two));
 }
+
+#[test]
+fn springs_are_carried_over_with_repeated_ids_too() {
+    // The rebuild merges springs by id within a particle's run; a hand-built
+    // set with a repeated id takes the slower path by id. A bystander that
+    // shares the pressed sphere's id (and never touches anything) must not
+    // change a bit of the pressed pair.
+    let par = study(0.5, 0.3, 0.2);
+    let mut unique = pressed_pair(par);
+    let mut repeated = {
+        let base = pressed_pair(par);
+        let mut st = base.state();
+        st.particles.id[2] = 1;
+        Simulation::from_state(
+            base.config().clone(),
+            st,
+            base.species().clone(),
+            base.walls().to_vec(),
+        )
+        .unwrap()
+    };
+    let builds = unique.neighbor_builds();
+    unique.run(600).unwrap();
+    repeated.run(600).unwrap();
+    assert!(unique.neighbor_builds() >= builds + 10, "rebuilds happen");
+    let pressed = |s: &Simulation| {
+        let k = (0..3)
+            .find(|&k| s.particles().kind[k] == Kind::Free && s.particles().pos[k].z > 0.5)
+            .expect("the pressed sphere");
+        let p = s.particles();
+        (bits(p.pos[k]), bits(p.vel[k]), bits(p.omega[k]))
+    };
+    assert_eq!(pressed(&unique), pressed(&repeated));
+    let springs = |s: &Simulation| {
+        let mut v = Vec::new();
+        s.for_each_contact(|c| v.push(history_bits(&c.history)));
+        v
+    };
+    let (a, b) = (springs(&unique), springs(&repeated));
+    assert_eq!(a.len(), 1, "one contact");
+    assert_ne!(a[0][0], [0, 0, 0], "a stretched sliding spring");
+    assert_eq!(a, b);
+}

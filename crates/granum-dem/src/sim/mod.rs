@@ -150,6 +150,11 @@ impl Simulation {
         let nw = walls.len();
         let uniform = uniform_params(&species);
         let used = springs::used_kinds(&species);
+        let ids_unique = {
+            let mut ids = particles.id.clone();
+            ids.sort_unstable();
+            ids.windows(2).all(|w| w[0] != w[1])
+        };
         let kernel = match (&uniform, cfg.simd) {
             (Some(_), true) => KernelKind::best_lanes(cfg.avx512),
             _ => KernelKind::Scalar,
@@ -174,6 +179,11 @@ impl Simulation {
             p_start: Vec::new(),
             i_start: Vec::new(),
             i_list: Vec::new(),
+            prev: store::PrevSlots {
+                springs: PairSprings::new(used),
+                ..Default::default()
+            },
+            ids_unique,
             time: 0.0,
             step: 0,
             forces_ready: false,
@@ -354,7 +364,11 @@ impl Simulation {
             + b(&self.wall_touching)
             + b(&self.p_start)
             + b(&self.i_start)
-            + b(&self.i_list);
+            + b(&self.i_list)
+            + b(&self.prev.pairs)
+            + b(&self.prev.touching)
+            + self.prev.springs.bytes()
+            + b(&self.prev.p_start);
         particles + contacts + self.nlist.memory_bytes()
     }
 

@@ -5,7 +5,6 @@
 use super::kernel::PairOut;
 use super::parallel::{chunk_len, chunks, Shared, PAIR_CHUNK, PARTICLE_CHUNK};
 use super::store::Simulation;
-use crate::law::History;
 use crate::neighbor::NeighborList;
 use glam::DVec3;
 
@@ -20,20 +19,23 @@ impl Simulation {
     }
 
     /// Rebuilds the Verlet list (after an optional spatial sort) and carries the
-    /// springs of every touching pair over by id.
+    /// springs of every touching pair over.
+    ///
+    /// The old slots are kept (swapped into the `prev_*` buffers) and merged
+    /// into the new ones: a particle's pairs as P are one run in both lists,
+    /// sorted by the id of I, so each new slot takes its springs from the old
+    /// run of the same particle in one pass (P is the pair's lower id, so the
+    /// same particle is P in both lists). Every new slot is written once, in
+    /// parallel over particles. With repeated ids (a hand-built set) the
+    /// springs are carried over by id instead, on one thread.
     pub(super) fn rebuild(&mut self) {
-        // remember the springs by ids
-        let old: Vec<(u32, u32, History)> = {
-            let p = &self.particles;
-            let sp = &self.springs;
-            self.pairs
-                .iter()
-                .zip(&self.touching)
-                .enumerate()
-                .filter(|(_, (_, &t))| t)
-                .map(|(k, (&[a, b], _))| (p.id[a as usize], p.id[b as usize], sp.get(k)))
-                .collect()
-        };
+        std::mem::swap(&mut self.pairs, &mut self.prev.pairs);
+        std::mem::swap(&mut self.touching, &mut self.prev.touching);
+        std::mem::swap(&mut self.springs, &mut self.prev.springs);
+        std::mem::swap(&mut self.p_start, &mut self.prev.p_start);
+        // the ids of the old indices, and the old index of each new one
+        let mut old_id = Vec::new();
+        let mut perm: Option<Vec<usize>> = None;
         if self.cfg.spatial_sort {
             let order = NeighborList::cell_order(&self.particles, &self.cfg.domain, self.cfg.skin);
             let nw = self.walls.len();
@@ -46,12 +48,17 @@ impl Simulation {
                 }
                 self.wall_touching = wt;
             }
-            self.particles.permute(&order);
+            if order.iter().enumerate().any(|(k, &o)| k != o) {
+                old_id = self.particles.id.clone();
+                self.particles.permute(&order);
+                perm = Some(order);
+            }
         }
         self.nlist
             .build_par(&self.particles, &self.cfg.domain, self.pool.as_deref());
         let p = &self.particles;
         let n = p.len();
+        let old_id: &[u32] = if perm.is_some() { &old_id } else { &p.id };
         // the list's own copy is not kept (the slots hold the pairs)
         let built = std::mem::take(&mut self.nlist.pairs);
         let m = built.len();
@@ -94,21 +101,18 @@ impl Simulation {
         drop(order);
         drop(built);
         let pairs = &self.pairs;
+        // the contact storage: gather inputs zero, springs and flags merged
+        keep_len(&mut self.touching, m);
+        self.springs.set_len_like(m, &self.prev.springs);
+        keep_len(&mut self.out, m);
+        if self.couples {
+            keep_len(&mut self.couple, m);
+        }
         {
-            // fresh contact storage (all zero), filled in parallel
-            keep_len(&mut self.touching, m);
-            self.springs.set_len(m);
-            keep_len(&mut self.out, m);
-            if self.couples {
-                keep_len(&mut self.couple, m);
-            }
-            let (st, sh) = (Shared::new(&mut self.touching), self.springs.shared());
             let (so, sc) = (Shared::new(&mut self.out), Shared::new(&mut self.couple));
             chunks(pool, m, 4 * PAIR_CHUNK, |lo, hi| {
                 // SAFETY: chunks are disjoint
                 unsafe {
-                    st.range(lo, hi).fill(false);
-                    sh.range(lo, hi).fill_zero();
                     so.range(lo, hi).fill(PairOut::default());
                     if !sc.is_empty() {
                         sc.range(lo, hi).fill(DVec3::ZERO);
@@ -117,31 +121,66 @@ impl Simulation {
                 false
             });
         }
-        // carry the old springs over: find P by id, then I by id in P's run
-        if !old.is_empty() {
-            let (index_of, unique) = IdIndex::new(&p.id);
-            let (sh, st) = (self.springs.shared(), Shared::new(&mut self.touching));
+        let prev = &self.prev;
+        let (st, sh) = (Shared::new(&mut self.touching), self.springs.shared());
+        if self.ids_unique {
             let p_start = &p_start;
-            let ochunk = chunk_len(old.len(), self.cfg.threads, 4 * PARTICLE_CHUNK);
-            // with repeated ids two springs could land in one slot: then serially
-            let pool = if unique { pool } else { None };
-            chunks(pool, old.len(), ochunk, |lo, hi| {
-                for &(id_p, id_i, h) in &old[lo..hi] {
-                    let Some(a) = index_of.get(id_p) else {
-                        continue;
+            let perm = perm.as_deref();
+            chunks(pool, n, pchunk, |lo, hi| {
+                for a in lo..hi {
+                    let (k0, k1) = (p_start[a] as usize, p_start[a + 1] as usize);
+                    // SAFETY: the runs of disjoint particle ranges are disjoint
+                    let (touch, mut springs) = unsafe { (st.range(k0, k1), sh.range(k0, k1)) };
+                    // the old run of the same particle (none before the first list)
+                    let o = perm.map_or(a, |pm| pm[a]);
+                    let (mut j, j1) = match prev.p_start.get(o + 1) {
+                        Some(&e) => (prev.p_start[o] as usize, e as usize),
+                        None => (0, 0),
                     };
-                    let run = p_start[a] as usize..p_start[a + 1] as usize;
-                    if let Some(k) = run.clone().find(|&k| p.id[pairs[k][1] as usize] == id_i) {
-                        // SAFETY: with unique ids each spring goes to its own slot;
-                        // otherwise this runs on one thread
-                        unsafe {
-                            sh.set(k, &h);
-                            *st.at(k) = true;
+                    for k in k0..k1 {
+                        let id_i = p.id[pairs[k][1] as usize];
+                        while j < j1 && old_id[prev.pairs[j][1] as usize] < id_i {
+                            j += 1;
+                        }
+                        let carried =
+                            j < j1 && prev.touching[j] && old_id[prev.pairs[j][1] as usize] == id_i;
+                        touch[k - k0] = carried;
+                        if carried {
+                            springs.put(k - k0, &prev.springs.get(j));
+                        } else {
+                            springs.zero(k - k0);
                         }
                     }
                 }
                 false
             });
+        } else {
+            // repeated ids: find P by id, then I by id in P's run, one spring
+            // after the other (two could land in one slot)
+            // SAFETY: only this thread writes
+            unsafe {
+                st.range(0, m).fill(false);
+                sh.range(0, m).fill_zero();
+            }
+            let (index_of, _) = IdIndex::new(&p.id);
+            for j in 0..prev.pairs.len() {
+                if !prev.touching[j] {
+                    continue;
+                }
+                let [a, b] = prev.pairs[j];
+                let (id_p, id_i) = (old_id[a as usize], old_id[b as usize]);
+                let Some(a) = index_of.get(id_p) else {
+                    continue;
+                };
+                let run = p_start[a] as usize..p_start[a + 1] as usize;
+                if let Some(k) = run.clone().find(|&k| p.id[pairs[k][1] as usize] == id_i) {
+                    // SAFETY: only this thread writes
+                    unsafe {
+                        sh.set(k, &prev.springs.get(j));
+                        *st.at(k) = true;
+                    }
+                }
+            }
         }
         // gather lists: P runs are contiguous; I lists sorted by the id of P
         let mut i_start = vec![0u32; n + 1];

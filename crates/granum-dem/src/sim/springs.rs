@@ -114,6 +114,18 @@ impl PairSprings {
             * std::mem::size_of::<DVec3>()
     }
 
+    /// [`Self::set_len`] with the kinds in use of `other` (a list rebuilt
+    /// from `other` keeps its kinds).
+    pub(super) fn set_len_like(&mut self, m: usize, other: &PairSprings) {
+        for (i, on) in other.active.into_iter().enumerate() {
+            if on && !self.active[i] {
+                self.active[i] = true;
+                *self.arrays()[i] = Vec::new();
+            }
+        }
+        self.set_len(m);
+    }
+
     /// A view that parallel work items split into disjoint ranges.
     pub(super) fn shared(&mut self) -> SharedSprings {
         SharedSprings {

@@ -66,12 +66,27 @@ pub struct Simulation {
     pub(super) p_start: Vec<u32>,
     pub(super) i_start: Vec<u32>,
     pub(super) i_list: Vec<u32>,
+    /// The slots of the list before the last rebuild (what the rebuild
+    /// merges the springs from; their buffers are reused for the next list).
+    pub(super) prev: PrevSlots,
+    /// Whether every particle id is distinct (fixed for the simulation's
+    /// life: the rebuild merges springs by id within a particle's run).
+    pub(super) ids_unique: bool,
     pub(super) time: f64,
     pub(super) step: u64,
     pub(super) forces_ready: bool,
     pub(super) pool: Option<Arc<rayon::ThreadPool>>,
     pub(super) step_limit: StepLimit,
     pub(super) timings: Timings,
+}
+
+/// The slots of the previous list.
+#[derive(Debug, Default)]
+pub(super) struct PrevSlots {
+    pub(super) pairs: Vec<[u32; 2]>,
+    pub(super) touching: Vec<bool>,
+    pub(super) springs: PairSprings,
+    pub(super) p_start: Vec<u32>,
 }
 
 /// Wall-clock seconds spent per phase since the simulation was created.
