@@ -22,10 +22,13 @@ const DIGEST: u64 = 0xadbf_6651_f805_1c6f;
 const CONTACTS: usize = 823;
 const E_KIN_BITS: u64 = 0x3fd5_a864_5044_2632;
 
+/// (digest, contacts, kinetic-energy bits) of one run.
+type Pinned = (u64, usize, u64);
+
 /// (mu_r, mu_t) and the pinned digest, contacts and kinetic-energy bits of
 /// the sliding-and-rolling and the sliding-only cells (pinned before the
 /// springs were stored per kind).
-const PARTIAL: [((f64, f64), (u64, usize, u64)); 2] = [
+const PARTIAL: [((f64, f64), Pinned); 2] = [
     (
         (0.3, 0.0),
         (0xa507_c3d9_7dc3_76cc, 816, 0x3fd3_504a_c9de_3286),
