@@ -52,7 +52,7 @@ pub enum Cmd {
 pub enum PresetName {
     /// CI and a first look.
     Smoke,
-    /// Laptop reproduction of every trend.
+    /// Laptop reproduction of the paper's skew-peak orderings.
     Quick,
     /// The study as published.
     Paper,

@@ -44,7 +44,8 @@ impl Preset {
             Preset::Quick => {
                 "laptop reproduction of the paper's orderings of the skew peak between \
                  points (of S/d only in part; not the values: peaks up to 3x, widths up to \
-                 2.8 d off)"
+                 2.8 d off; one bed per point scatters by up to 3 block errors, so close \
+                 orderings need --replicas)"
             }
             Preset::Paper => "the study as published",
         };

@@ -210,7 +210,8 @@ pub enum WindowStart {
 pub enum Preset {
     /// CI and a first look: a few hundred particles, well under a minute.
     Smoke,
-    /// A laptop reproduction of every trend, about 5 minutes a run.
+    /// A laptop reproduction of the paper's orderings of the skew peak
+    /// between points, about 2 minutes a point on one core.
     Quick,
     /// The study as published.
     Paper,
