@@ -20,7 +20,7 @@
 //! How a step runs (docs/performance-log.md has the measurements):
 //! - kick and drift, with the list's displacement test, in particle chunks;
 //! - if needed, the list rebuild (spatial sort, cell search, slots sorted by
-//!   P, springs carried over by id);
+//!   P, springs merged over from the previous list);
 //! - the pair kernel over slot chunks: a distance pass that compacts the
 //!   touching pairs, then the law on 4 pairs at a time in SIMD lanes
 //!   (`law/lanes.rs`, the same operations as the scalar law, so the same
