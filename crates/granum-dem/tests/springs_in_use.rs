@@ -28,6 +28,12 @@ fn pressed_pair(par: ContactParams) -> Simulation {
     sim(cfg, p, par, vec![])
 }
 
+/// `s` restored from `state` with the species table `table` (its own
+/// settings and walls).
+fn restored(s: &Simulation, state: SimState, table: SpeciesTable) -> Simulation {
+    Simulation::from_state(s.config().clone(), state, table, s.walls().to_vec()).unwrap()
+}
+
 fn pair_springs(s: &Simulation) -> History {
     let st = s.state();
     assert_eq!(st.pair_history.len(), 1, "one touching pair");
@@ -79,13 +85,7 @@ fn an_unused_spring_is_kept_through_steps_rebuilds_and_restore() {
     });
     assert_eq!(seen, 1);
     // restored: the same springs, and the same next steps as without the restore
-    let mut back = Simulation::from_state(
-        s.config().clone(),
-        s.state(),
-        s.species().clone(),
-        s.walls().to_vec(),
-    )
-    .unwrap();
+    let mut back = restored(&s, s.state(), s.species().clone());
     assert_eq!(bits(pair_springs(&back).rolling), bits(rolling));
     s.run(50).unwrap();
     back.run(50).unwrap();
@@ -104,13 +104,7 @@ fn a_sliding_only_run_matches_the_full_law_with_zero_resistance() {
         let base = pressed_pair(study(0.5, 0.0, 0.0));
         let mut table = SpeciesTable::uniform(2, study(0.5, 0.0, 0.0));
         table.set_pair(1, 1, study(0.5, 0.4, 0.2));
-        Simulation::from_state(
-            base.config().clone(),
-            base.state(),
-            table,
-            base.walls().to_vec(),
-        )
-        .unwrap()
+        restored(&base, base.state(), table)
     };
     assert_eq!(
         two.pair_kernel().name(),
@@ -135,13 +129,7 @@ fn springs_are_carried_over_with_repeated_ids_too() {
         let base = pressed_pair(par);
         let mut st = base.state();
         st.particles.id[2] = 1;
-        Simulation::from_state(
-            base.config().clone(),
-            st,
-            base.species().clone(),
-            base.walls().to_vec(),
-        )
-        .unwrap()
+        restored(&base, st, base.species().clone())
     };
     let builds = unique.neighbor_builds();
     unique.run(600).unwrap();

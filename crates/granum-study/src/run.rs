@@ -918,19 +918,24 @@ pub fn same_scenario(a: &str, b: &str) -> bool {
         )
 }
 
+/// Wraps a decoding error of the checkpoint at `path`.
+fn state_error(path: &Path) -> impl Fn(StateError) -> RunError + '_ {
+    move |source| RunError::State {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
 /// A run's saved state (a checkpoint or a stage file) restored with its own
 /// scenario, as `run` would continue it on `threads` threads (the CG
 /// sampler's part of the file is not read).
 pub fn read_state(path: &Path, threads: usize) -> Result<(Scenario, CellRun), RunError> {
     let bytes = container::read(path, CHECKPOINT_KIND, &[CHECKPOINT_VERSION])?;
-    let st = |source: StateError| RunError::State {
-        path: path.to_path_buf(),
-        source,
-    };
+    let st = state_error(path);
     let mut d = Decoder::new(&bytes);
     let saved = d.get_str().map_err(|e| st(e.into()))?;
     let scn = Scenario::from_toml_str(saved, &path.display().to_string())?;
-    let state = decode_cell_state(&mut d).map_err(st)?;
+    let state = decode_cell_state(&mut d).map_err(&st)?;
     let run = CellRun::restore(cell_spec(&scn, threads), state)?;
     Ok((scn, run))
 }
@@ -944,10 +949,7 @@ fn decode_checkpoint(
     sampler: &mut dyn ShearSampler,
 ) -> Result<(CellRun, Bookkeeping), RunError> {
     let bytes = container::read(path, CHECKPOINT_KIND, &[CHECKPOINT_VERSION])?;
-    let st = |source: StateError| RunError::State {
-        path: path.to_path_buf(),
-        source,
-    };
+    let st = state_error(path);
     let mut d = Decoder::new(&bytes);
     let saved = d.get_str().map_err(|e| st(e.into()))?;
     if resolved.is_some_and(|r| !same_scenario(r, saved)) {
@@ -956,7 +958,7 @@ fn decode_checkpoint(
             scenario: path.with_file_name("scenario.toml"),
         });
     }
-    let state = decode_cell_state(&mut d).map_err(st)?;
+    let state = decode_cell_state(&mut d).map_err(&st)?;
     let timeseries_len = d.get_u64().map_err(|e| st(e.into()))?;
     let wall_seconds = d.get_f64().map_err(|e| st(e.into()))?;
     let particle_steps = d.get_f64().map_err(|e| st(e.into()))?;

@@ -35,7 +35,8 @@ impl Simulation {
             }
         };
         let img = cfg.domain.image();
-        for k in self.slots_by_id() {
+        let order = self.by_id();
+        for k in self.slots_in(&order) {
             if self.touching[k] {
                 let [a, b] = self.pairs[k];
                 let (a, b) = (a as usize, b as usize);

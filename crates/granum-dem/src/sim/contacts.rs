@@ -70,14 +70,15 @@ impl Simulation {
         v
     }
 
-    /// The slots of the listed pairs, by the id of P and then of I (the
-    /// order does not depend on how the particles are stored or how the
-    /// list was built).
-    pub(super) fn slots_by_id(&self) -> impl Iterator<Item = usize> + '_ {
+    /// The slots of the listed pairs whose P is in `order`, run by run
+    /// (with `order` from [`Self::by_id`]: by the id of P and then of I, an
+    /// order that depends neither on how the particles are stored nor on how
+    /// the list was built).
+    pub(super) fn slots_in<'a>(&'a self, order: &'a [u32]) -> impl Iterator<Item = usize> + 'a {
         let ps = &self.p_start;
-        self.by_id()
-            .into_iter()
-            .flat_map(move |a| ps[a as usize] as usize..ps[a as usize + 1] as usize)
+        order
+            .iter()
+            .flat_map(move |&a| ps[a as usize] as usize..ps[a as usize + 1] as usize)
     }
 
     /// Calls `f` for every active contact: particle pairs by the id of P,
@@ -86,11 +87,7 @@ impl Simulation {
         let p = &self.particles;
         let img = self.cfg.domain.image();
         let order = self.by_id();
-        let ps = &self.p_start;
-        for k in order
-            .iter()
-            .flat_map(|&a| ps[a as usize] as usize..ps[a as usize + 1] as usize)
-        {
+        for k in self.slots_in(&order) {
             if !self.touching[k] {
                 continue;
             }
