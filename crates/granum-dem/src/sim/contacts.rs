@@ -93,7 +93,7 @@ impl Simulation {
             }
             let [a, b] = self.pairs[k];
             let (a, b) = (a as usize, b as usize);
-            let o = &self.out[k];
+            let (o, oi) = (&self.out_p[k], &self.out_i[self.i_pos[k] as usize]);
             let branch = img.apply(p.pos[a] - p.pos[b]);
             let r = branch.length();
             let n = branch / r;
@@ -103,8 +103,8 @@ impl Simulation {
                 partner: ContactPartner::Particle(b),
                 force_on_p: o.f,
                 couple_on_p: self.couple.get(k).copied().unwrap_or(DVec3::ZERO),
-                torque_on_p: o.tp,
-                torque_on_i: o.ti,
+                torque_on_p: o.t,
+                torque_on_i: oi.t,
                 normal: n,
                 branch,
                 contact_point: p.pos[a] - (p.radius[a] - 0.5 * delta) * n,

@@ -4,7 +4,7 @@
 //! gravity and the closing half kick, raising the check flags on the way.
 
 use super::config::KernelKind;
-use super::kernel::{pair_range, wall_kernel, PairInputs, PairOut, WallSlot};
+use super::kernel::{pair_range, wall_kernel, OutSlots, PairInputs, SideOut, WallSlot};
 #[cfg(not(target_arch = "x86_64"))]
 use super::lanes::lanes_range_plain;
 #[cfg(target_arch = "x86_64")]
@@ -62,7 +62,9 @@ impl Simulation {
             let pairs = &self.pairs;
             let st = Shared::new(&mut self.touching);
             let sh = self.springs.shared();
-            let so = Shared::new(&mut self.out);
+            let so = Shared::new(&mut self.out_p);
+            let si = Shared::new(&mut self.out_i);
+            let i_pos = &self.i_pos;
             let sc = Shared::new(&mut self.couple);
             let inp = PairInputs {
                 pos,
@@ -78,11 +80,15 @@ impl Simulation {
             let chunk = chunk_len(pairs.len(), self.cfg.threads, PAIR_CHUNK);
             chunks(pool, pairs.len(), chunk, |lo, hi| {
                 // SAFETY: chunks are disjoint
-                let (t, mut hs, o, c) = unsafe {
+                let (t, mut hs, mut o, c) = unsafe {
                     (
                         st.range(lo, hi),
                         sh.range(lo, hi),
-                        so.range(lo, hi),
+                        OutSlots {
+                            p: so.range(lo, hi),
+                            i_pos: &i_pos[lo..hi],
+                            i: si,
+                        },
                         // no couple is kept when no contact can have one
                         if sc.is_empty() {
                             sc.range(0, 0)
@@ -92,6 +98,7 @@ impl Simulation {
                     )
                 };
                 let h = &mut hs;
+                let o = &mut o;
                 let pr = &pairs[lo..hi];
                 match (uniform, kernel) {
                     #[cfg(target_arch = "x86_64")]
@@ -116,9 +123,8 @@ impl Simulation {
         // 2. wall contacts, gather per particle, gravity, closing half kick
         let nw = walls.len();
         let n = pos.len();
-        let out = &self.out;
-        let touching = &self.touching;
-        let (p_start, i_start, i_list) = (&self.p_start, &self.i_start, &self.i_list);
+        let (out_p, out_i) = (&self.out_p, &self.out_i);
+        let (p_start, i_start) = (&self.p_start, &self.i_start);
         let sf = Shared::new(force);
         let st = Shared::new(torque);
         let sv = Shared::new(vel);
@@ -153,9 +159,8 @@ impl Simulation {
                 kind,
                 species,
                 walls,
-                out,
-                touching,
-                i_list,
+                out_p,
+                out_i,
                 i_start,
                 p_start,
                 gravity,
@@ -191,9 +196,8 @@ struct GatherInputs<'a> {
     kind: &'a [Kind],
     species: &'a SpeciesTable,
     walls: &'a [FlatWall],
-    out: &'a [PairOut],
-    touching: &'a [bool],
-    i_list: &'a [u32],
+    out_p: &'a [SideOut],
+    out_i: &'a [SideOut],
     i_start: &'a [u32],
     p_start: &'a [u32],
     gravity: DVec3,
@@ -241,24 +245,23 @@ fn gather_range<const KICK: bool>(
     );
     let (inv_mass, inv_inertia) = (&g.inv_mass[lo..lo + m], &g.inv_inertia[lo..lo + m]);
     let (spc, kind) = (&g.spc[lo..lo + m], &g.kind[lo..lo + m]);
-    let (out, touching, i_list) = (g.out, g.touching, g.i_list);
+    // both sides in gather order, read in sequence: where j is I (sorted by
+    // the id of P), then where j is P (sorted by the id of I); pairs that do
+    // not touch add +0.0, which changes no bit
+    let out_i = &g.out_i[i_start[0] as usize..i_start[m] as usize];
+    let out_p = &g.out_p[p_start[0] as usize..p_start[m] as usize];
+    let (i0, p0) = (i_start[0] as usize, p_start[0] as usize);
     let mut flag = false;
     for j in 0..m {
         let mut fk = DVec3::ZERO;
         let mut tk = DVec3::ZERO;
-        // Slots where j is I lie all over `out`; the touching flags are one
-        // byte each, so testing them first saves loading the slots of pairs
-        // that do not touch (whose contribution is +0 and changes no bit).
-        for &q in &i_list[i_start[j] as usize..i_start[j + 1] as usize] {
-            if touching[q as usize] {
-                let o = &out[q as usize];
-                fk -= o.f;
-                tk += o.ti;
-            }
+        for o in &out_i[i_start[j] as usize - i0..i_start[j + 1] as usize - i0] {
+            fk -= o.f;
+            tk += o.t;
         }
-        for o in &out[p_start[j] as usize..p_start[j + 1] as usize] {
+        for o in &out_p[p_start[j] as usize - p0..p_start[j + 1] as usize - p0] {
             fk += o.f;
-            tk += o.tp;
+            tk += o.t;
         }
         let free = kind[j] == Kind::Free;
         if free {

@@ -3,29 +3,65 @@
 //! free particle with a flat wall ([`wall_kernel`]), with the slots they
 //! write.
 
+use super::parallel::Shared;
 use super::springs::SpringsMut;
 use crate::law::{self, ContactKinematics, History};
 use crate::walls::FlatWall;
 use glam::DVec3;
 
-/// What the gather needs from one candidate pair: the force on P and the
-/// torques on P and I of the last evaluation; all zero while the pair does
-/// not touch, so that the gather can add every listed pair without a branch
-/// (adding +0.0 leaves a sum that starts at +0.0 unchanged, bit for bit).
+/// What the gather needs from one side of a candidate pair: the force on P
+/// and the torque on that side's particle from the last evaluation; all zero
+/// while the pair does not touch, so that the gather adds every listed pair
+/// without a branch (a sum that starts at +0.0 is never −0.0, so adding +0.0
+/// changes no bit of it).
 ///
-/// The field order is fixed: the gather reads the slots where a particle is
-/// I in scattered order and needs `f` and `ti` only, so those two sit side
-/// by side (48 of the 72 bytes: on average 1.6 cache lines per slot instead
-/// of 2); the slots where it is P are read in sequence.
+/// A pair has two: P's, in `out_p` at the pair's slot (the slots where a
+/// particle is P are one run, read in sequence), and I's, in `out_i` at the
+/// pair's place in the gather order of I (`i_pos`), so that the gather reads
+/// the slots where a particle is I in sequence too instead of all over the
+/// slot array; the pair kernel scatters the I side once, which costs less
+/// than the gather's scattered loads did.
 #[derive(Debug, Clone, Copy, Default)]
 #[repr(C)]
-pub(crate) struct PairOut {
+pub(crate) struct SideOut {
     /// Force on P.
     pub f: DVec3,
-    /// Torque on I.
-    pub ti: DVec3,
-    /// Torque on P.
-    pub tp: DVec3,
+    /// Torque on this side's particle (P in `out_p`, I in `out_i`).
+    pub t: DVec3,
+}
+
+/// Where the pair kernel writes a range of slots' outputs: P's side of
+/// each slot in `p` (the range's own), I's side at `i[i_pos[k]]` (anywhere:
+/// distinct slots have distinct places, so ranges on other threads never
+/// write the same element).
+pub(super) struct OutSlots<'a> {
+    pub(super) p: &'a mut [SideOut],
+    pub(super) i_pos: &'a [u32],
+    pub(super) i: Shared<SideOut>,
+}
+
+impl OutSlots<'_> {
+    /// Writes slot `k`'s outputs.
+    #[inline(always)]
+    pub(super) fn put(&mut self, k: usize, f: DVec3, tp: DVec3, ti: DVec3) {
+        self.p[k] = SideOut { f, t: tp };
+        // SAFETY: `i_pos` is one-to-one, so no other slot writes this place
+        unsafe { *self.i.at(self.i_pos[k] as usize) = SideOut { f, t: ti } };
+    }
+
+    /// Zeroes slot `k`'s outputs (a contact that ended).
+    #[inline(always)]
+    pub(super) fn zero(&mut self, k: usize) {
+        self.put(k, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+    }
+}
+
+/// One evaluation of a pair (what [`OutSlots::put`] stores).
+#[derive(Debug, Clone, Copy, Default)]
+struct PairOut {
+    f: DVec3,
+    ti: DVec3,
+    tp: DVec3,
 }
 
 /// Per particle-wall data.
@@ -60,7 +96,7 @@ pub(super) fn pair_range<'p>(
     pairs: &[[u32; 2]],
     touching: &mut [bool],
     springs: &mut SpringsMut,
-    out: &mut [PairOut],
+    out: &mut OutSlots,
     couple: &mut [DVec3],
 ) -> bool {
     let mut flag = false;
@@ -75,12 +111,13 @@ pub(super) fn pair_range<'p>(
             if touching[j] {
                 touching[j] = false;
                 springs.zero(j);
-                out[j] = PairOut::default();
+                out.zero(j);
             }
             continue;
         }
         let mut h = springs.get(j);
         let mut c = DVec3::ZERO;
+        let mut o = PairOut::default();
         flag |= pair_kernel(
             inp,
             &params,
@@ -88,9 +125,10 @@ pub(super) fn pair_range<'p>(
             b,
             &mut touching[j],
             &mut h,
-            &mut out[j],
+            &mut o,
             &mut c,
         );
+        out.put(j, o.f, o.tp, o.ti);
         springs.put(j, &h);
         if let Some(x) = couple.get_mut(j) {
             *x = c;

@@ -5,7 +5,7 @@
 //! register). It does the same operations as the scalar kernel, so it gives
 //! the same bits whatever the width.
 
-use super::kernel::{PairInputs, PairOut};
+use super::kernel::{OutSlots, PairInputs};
 use super::springs::SpringsMut;
 use crate::law;
 use crate::law::lanes::{HistLanes, KinLanes, Lanes, Mask, MAX_W, V};
@@ -55,7 +55,7 @@ pub(super) unsafe fn lanes_range_avx2(
     pairs: &[[u32; 2]],
     touching: &mut [bool],
     springs: &mut SpringsMut,
-    out: &mut [PairOut],
+    out: &mut OutSlots,
     couple: &mut [DVec3],
 ) -> bool {
     lanes_range::<law::lanes::Avx2, 4>(inp, par, pairs, touching, springs, out, couple)
@@ -73,7 +73,7 @@ pub(super) unsafe fn lanes_range_avx512(
     pairs: &[[u32; 2]],
     touching: &mut [bool],
     springs: &mut SpringsMut,
-    out: &mut [PairOut],
+    out: &mut OutSlots,
     couple: &mut [DVec3],
 ) -> bool {
     lanes_range::<law::lanes::Avx512, 8>(inp, par, pairs, touching, springs, out, couple)
@@ -87,7 +87,7 @@ pub(super) fn lanes_range_plain(
     pairs: &[[u32; 2]],
     touching: &mut [bool],
     springs: &mut SpringsMut,
-    out: &mut [PairOut],
+    out: &mut OutSlots,
     couple: &mut [DVec3],
 ) -> bool {
     lanes_range::<law::lanes::Portable, 4>(inp, par, pairs, touching, springs, out, couple)
@@ -104,7 +104,7 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
     pairs: &[[u32; 2]],
     touching: &mut [bool],
     springs: &mut SpringsMut,
-    out: &mut [PairOut],
+    out: &mut OutSlots,
     couple: &mut [DVec3],
 ) -> bool {
     // the lane kernel indexes without bounds checks: every particle index is
@@ -112,7 +112,8 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
     let np = inp.pos.len();
     assert!(inp.vel.len() == np && inp.omega.len() == np && inp.radius.len() == np);
     let m = pairs.len();
-    assert!(touching.len() == m && out.len() == m && (couple.is_empty() || couple.len() == m));
+    assert!(touching.len() == m && out.p.len() == m && out.i_pos.len() == m);
+    assert!(couple.is_empty() || couple.len() == m);
     // the springs the law stretches have their arrays (used_kinds)
     assert!(springs.has_len(m));
     assert!(par.mu_s == 0.0 || springs.sliding.len() == m);
@@ -180,7 +181,7 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                 let was = touching[q];
                 if std::hint::black_box(was as u8 & !t as u8) != 0 {
                     springs.zero(q);
-                    out[q] = PairOut::default();
+                    out.zero(q);
                 }
                 touching[q] = t;
                 buf.slot[cnt] = q;
@@ -208,7 +209,7 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
             let was = touching[j];
             if std::hint::black_box(was as u8 & !touch as u8) != 0 {
                 springs.zero(j);
-                out[j] = PairOut::default();
+                out.zero(j);
             }
             touching[j] = touch;
             buf.slot[cnt] = j;
@@ -263,8 +264,9 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
 
 /// # Safety
 /// Every `bt.a`, `bt.b` must be below the length of `inp.vel`, `inp.omega` and
-/// `inp.radius`, every `bt.slot` below the length of `out`, of `couple`
-/// unless it is empty, and of each spring array the law stretches (friction
+/// `inp.radius`, every `bt.slot` below the length of `out.p` and
+/// `out.i_pos` (whose entries are a permutation of the places of `out.i`),
+/// of `couple` unless it is empty, and of each spring array the law stretches (friction
 /// coefficient not zero).
 ///
 /// The scalar `pair_kernel` for the touching pairs of a batch, one per lane;
@@ -275,7 +277,7 @@ unsafe fn lanes_batch<F: Lanes<W>, const W: usize>(
     par: &crate::species::ContactParams,
     bt: &Batch<W>,
     springs: &mut SpringsMut,
-    out: &mut [PairOut],
+    out: &mut OutSlots,
     couple: &mut [DVec3],
 ) -> bool {
     /// `DVec3` is three consecutive f64 (`repr(C)`).
@@ -350,13 +352,19 @@ unsafe fn lanes_batch<F: Lanes<W>, const W: usize>(
     // lanes 0..n to the slots (pointers to lanes >= n are never written)
     let slot = |l: usize| bt.slot[l];
     let dst = |f: &dyn Fn(usize) -> *mut f64| -> [*mut f64; W] { std::array::from_fn(f) };
-    let outp = out.as_mut_ptr();
+    let outp = out.p.as_mut_ptr();
+    // SAFETY (of the I side): `i_pos` is one-to-one and below the length of
+    // the I-side array (checked when it was built), so no other slot, on
+    // this thread or another, writes the same element
+    let ipos: [usize; W] = std::array::from_fn(|l| *out.i_pos.get_unchecked(slot(l)) as usize);
+    let outi = out.i.ptr();
     let n = bt.n;
     use std::ptr::addr_of_mut;
     let f3 = |p: *mut DVec3| p as *mut f64;
     F::store3(force, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).f))), n);
-    F::store3(tp, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).tp))), n);
-    F::store3(ti, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).ti))), n);
+    F::store3(tp, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).t))), n);
+    F::store3(force, dst(&|l| f3(addr_of_mut!((*outi.add(ipos[l])).f))), n);
+    F::store3(ti, dst(&|l| f3(addr_of_mut!((*outi.add(ipos[l])).t))), n);
     if !couple.is_empty() {
         let cplp = couple.as_mut_ptr();
         F::store3(cpl, dst(&|l| f3(cplp.add(slot(l)))), n);

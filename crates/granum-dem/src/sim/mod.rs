@@ -170,7 +170,8 @@ impl Simulation {
             touching: Vec::new(),
             springs: PairSprings::new(used),
             couples: used[1] || used[2],
-            out: Vec::new(),
+            out_p: Vec::new(),
+            out_i: Vec::new(),
             couple: Vec::new(),
             wall_slots: vec![WallSlot::default(); n * nw],
             wall_row: (0..n as u32).collect(),
@@ -178,7 +179,7 @@ impl Simulation {
             pairs: Vec::new(),
             p_start: Vec::new(),
             i_start: Vec::new(),
-            i_list: Vec::new(),
+            i_pos: Vec::new(),
             prev: store::PrevSlots {
                 springs: PairSprings::new(used),
                 ..Default::default()
@@ -357,14 +358,15 @@ impl Simulation {
         let contacts = b(&self.pairs)
             + b(&self.touching)
             + self.springs.bytes()
-            + b(&self.out)
+            + b(&self.out_p)
+            + b(&self.out_i)
             + b(&self.couple)
             + b(&self.wall_slots)
             + b(&self.wall_row)
             + b(&self.wall_touching)
             + b(&self.p_start)
             + b(&self.i_start)
-            + b(&self.i_list)
+            + b(&self.i_pos)
             + b(&self.prev.pairs)
             + b(&self.prev.touching)
             + self.prev.springs.bytes()

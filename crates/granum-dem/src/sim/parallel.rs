@@ -19,6 +19,11 @@ impl<T> Shared<T> {
     pub(super) fn new(v: &mut [T]) -> Self {
         Shared(v.as_mut_ptr(), v.len())
     }
+    /// The first element's pointer (for writes at indices below [`Self::len`]).
+    #[inline(always)]
+    pub(super) fn ptr(&self) -> *mut T {
+        self.0
+    }
     /// True when the slice has no elements.
     pub(super) fn is_empty(&self) -> bool {
         self.1 == 0

@@ -3,7 +3,7 @@
 //! pairs merged over from the previous list, and the per-particle gather
 //! lists.
 
-use super::kernel::PairOut;
+use super::kernel::SideOut;
 use super::parallel::{chunk_len, chunks, Shared, PAIR_CHUNK, PARTICLE_CHUNK};
 use super::store::Simulation;
 use crate::neighbor::NeighborList;
@@ -105,16 +105,19 @@ impl Simulation {
         // the contact storage: gather inputs zero, springs and flags merged
         keep_len(&mut self.touching, m);
         self.springs.set_len_like(m, &self.prev.springs);
-        keep_len(&mut self.out, m);
+        keep_len(&mut self.out_p, m);
+        keep_len(&mut self.out_i, m);
         if self.couples {
             keep_len(&mut self.couple, m);
         }
         {
-            let (so, sc) = (Shared::new(&mut self.out), Shared::new(&mut self.couple));
+            let (so, si) = (Shared::new(&mut self.out_p), Shared::new(&mut self.out_i));
+            let sc = Shared::new(&mut self.couple);
             chunks(pool, m, 4 * PAIR_CHUNK, |lo, hi| {
                 // SAFETY: chunks are disjoint
                 unsafe {
-                    so.range(lo, hi).fill(PairOut::default());
+                    so.range(lo, hi).fill(SideOut::default());
+                    si.range(lo, hi).fill(SideOut::default());
                     if !sc.is_empty() {
                         sc.range(lo, hi).fill(DVec3::ZERO);
                     }
@@ -211,9 +214,22 @@ impl Simulation {
                 false
             });
         }
+        // each slot's place in that order (i_list is a permutation of the
+        // slots, so every place is written once)
+        keep_len(&mut self.i_pos, m);
+        {
+            let sp = Shared::new(&mut self.i_pos);
+            let (i_start, i_list) = (&i_start, &i_list);
+            chunks(pool, n, pchunk, |lo, hi| {
+                for x in i_start[lo] as usize..i_start[hi] as usize {
+                    // SAFETY: distinct places hold distinct slots
+                    unsafe { *sp.at(i_list[x] as usize) = x as u32 };
+                }
+                false
+            });
+        }
         self.p_start = p_start;
         self.i_start = i_start;
-        self.i_list = i_list;
     }
 }
 
