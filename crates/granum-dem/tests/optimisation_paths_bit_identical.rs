@@ -274,3 +274,34 @@ fn sort_threads_skin_and_simd_paths_are_bit_identical() {
         );
     }
 }
+
+/// The couples are stored only by the last force pass of a `run` call (the
+/// others skip those writes): what `for_each_contact` shows after one call
+/// of 1000 steps is what it shows after 1000 calls of one step, which store
+/// them every time, on one thread and on two.
+#[test]
+fn couples_after_a_long_run_are_its_last_steps() {
+    for threads in [1, 2] {
+        let path = Path {
+            threads,
+            spatial_sort: true,
+            skin: 0.2,
+            simd: true,
+            avx512: true,
+        };
+        let mut whole = cell(path);
+        whole.run(1000).expect("the cell runs");
+        let mut stepped = cell(path);
+        for _ in 0..1000 {
+            stepped.step().expect("the cell runs");
+        }
+        let (a, b) = (snapshot(&whole), snapshot(&stepped));
+        let couples = a
+            .contacts
+            .iter()
+            .filter(|c| c.1[1] != bits(DVec3::ZERO))
+            .count();
+        assert!(couples > 300, "only {couples} contacts with a couple");
+        assert!(a == b, "{threads} thread(s): one run of 1000 steps differs from 1000 steps");
+    }
+}

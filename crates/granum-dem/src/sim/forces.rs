@@ -21,8 +21,11 @@ impl Simulation {
     /// also applies the closing half kick to each particle right after its
     /// gather. Returns true when a non-finite free particle or an overlap above
     /// the smaller of the two limits may be present (then [`Self::check`] must
-    /// run); without the kick the finiteness is not tested.
-    pub(super) fn compute_forces(&mut self, kick: Option<f64>) -> bool {
+    /// run); without the kick the finiteness is not tested. With `couples`
+    /// the contacts' couples are stored (only the last force pass of a
+    /// [`Self::run`] call needs them: [`Self::for_each_contact`] reads them
+    /// between calls), else 24 bytes per contact and step are not written.
+    pub(super) fn compute_forces(&mut self, kick: Option<f64>, couples: bool) -> bool {
         let pool = self.pool.as_deref();
         let dt = self.cfg.dt;
         let img = self.cfg.domain.image();
@@ -65,7 +68,7 @@ impl Simulation {
             let so = Shared::new(&mut self.out_p);
             let si = Shared::new(&mut self.out_i);
             let i_pos = &self.i_pos;
-            let sc = Shared::new(&mut self.couple);
+            let sc = Shared::new(if couples { &mut self.couple[..] } else { &mut [] });
             let inp = PairInputs {
                 pos,
                 vel,
@@ -89,7 +92,8 @@ impl Simulation {
                             i_pos: &i_pos[lo..hi],
                             i: si,
                         },
-                        // no couple is kept when no contact can have one
+                        // no couple is kept when no contact can have one, nor
+                        // on a step before the last of a run
                         if sc.is_empty() {
                             sc.range(0, 0)
                         } else {

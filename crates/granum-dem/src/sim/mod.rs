@@ -417,7 +417,7 @@ impl Simulation {
     /// (the evaluation before the time loop, docs/physics.md §2).
     pub fn prepare(&mut self) -> Result<(), DemError> {
         if !self.forces_ready {
-            self.compute_forces(None);
+            self.compute_forces(None, true);
             self.forces_ready = true;
             self.check()?;
         }
@@ -440,11 +440,12 @@ impl Simulation {
         Ok(moved)
     }
 
-    /// The rest of a step: forces, the closing kick, the checks.
-    fn step_end(&mut self) -> Result<(), DemError> {
+    /// The rest of a step: forces, the closing kick, the checks; `last`: the
+    /// last step of a [`Self::run`] call, whose couples are kept.
+    fn step_end(&mut self, last: bool) -> Result<(), DemError> {
         let dt = self.cfg.dt;
         let t2 = std::time::Instant::now();
-        let flags = self.compute_forces(Some(0.5 * dt));
+        let flags = self.compute_forces(Some(0.5 * dt), last);
         self.timings.forces += t2.elapsed().as_secs_f64();
         self.step += 1;
         self.time += dt;
@@ -488,7 +489,7 @@ impl Simulation {
                         rebuild_due = true;
                         return Ok(());
                     }
-                    self.step_end()?;
+                    self.step_end(left == 1)?;
                     left -= 1;
                 }
                 Ok(())
@@ -500,8 +501,8 @@ impl Simulation {
             if rebuild_due {
                 self.rebuild_timed();
                 match &pool {
-                    Some(pl) => pl.install(|| self.step_end())?,
-                    None => self.step_end()?,
+                    Some(pl) => pl.install(|| self.step_end(left == 1))?,
+                    None => self.step_end(left == 1)?,
                 }
                 left -= 1;
             }
