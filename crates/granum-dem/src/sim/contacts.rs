@@ -93,7 +93,8 @@ impl Simulation {
             }
             let [a, b] = self.pairs[k];
             let (a, b) = (a as usize, b as usize);
-            let (o, oi) = (&self.out_p[k], &self.out_i[self.i_pos[k] as usize]);
+            let [pp, pi] = self.place[k];
+            let (o, oi) = (&self.gath[pp as usize], &self.gath[pi as usize]);
             let branch = img.apply(p.pos[a] - p.pos[b]);
             let r = branch.length();
             let n = branch / r;

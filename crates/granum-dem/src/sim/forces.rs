@@ -65,9 +65,8 @@ impl Simulation {
             let pairs = &self.pairs;
             let st = Shared::new(&mut self.touching);
             let sh = self.springs.shared();
-            let so = Shared::new(&mut self.out_p);
-            let si = Shared::new(&mut self.out_i);
-            let i_pos = &self.i_pos;
+            let sg = Shared::new(&mut self.gath);
+            let place = &self.place;
             let sc = Shared::new(if couples { &mut self.couple[..] } else { &mut [] });
             let inp = PairInputs {
                 pos,
@@ -88,9 +87,8 @@ impl Simulation {
                         st.range(lo, hi),
                         sh.range(lo, hi),
                         OutSlots {
-                            p: so.range(lo, hi),
-                            i_pos: &i_pos[lo..hi],
-                            i: si,
+                            place: &place[lo..hi],
+                            g: sg,
                         },
                         // no couple is kept when no contact can have one, nor
                         // on a step before the last of a run
@@ -127,8 +125,7 @@ impl Simulation {
         // 2. wall contacts, gather per particle, gravity, closing half kick
         let nw = walls.len();
         let n = pos.len();
-        let (out_p, out_i) = (&self.out_p, &self.out_i);
-        let (p_start, i_start) = (&self.p_start, &self.i_start);
+        let (gath, g_start) = (&self.gath, &self.g_start);
         let sf = Shared::new(force);
         let st = Shared::new(torque);
         let sv = Shared::new(vel);
@@ -163,10 +160,8 @@ impl Simulation {
                 kind,
                 species,
                 walls,
-                out_p,
-                out_i,
-                i_start,
-                p_start,
+                gath,
+                g_start,
                 gravity,
                 dt,
                 lim_min,
@@ -200,10 +195,8 @@ struct GatherInputs<'a> {
     kind: &'a [Kind],
     species: &'a SpeciesTable,
     walls: &'a [FlatWall],
-    out_p: &'a [SideOut],
-    out_i: &'a [SideOut],
-    i_start: &'a [u32],
-    p_start: &'a [u32],
+    gath: &'a [SideOut],
+    g_start: &'a [u32],
     gravity: DVec3,
     dt: f64,
     lim_min: f64,
@@ -240,8 +233,7 @@ fn gather_range<const KICK: bool>(
     let nw = g.walls.len();
     let m = force.len();
     let (torque, vel, omega) = (&mut torque[..m], &mut vel[..m], &mut omega[..m]);
-    let i_start = &g.i_start[lo..lo + m + 1];
-    let p_start = &g.p_start[lo..lo + m + 1];
+    let g_start = &g.g_start[lo..lo + m + 1];
     let (pos, radius, mass) = (
         &g.pos[lo..lo + m],
         &g.radius[lo..lo + m],
@@ -249,21 +241,16 @@ fn gather_range<const KICK: bool>(
     );
     let (inv_mass, inv_inertia) = (&g.inv_mass[lo..lo + m], &g.inv_inertia[lo..lo + m]);
     let (spc, kind) = (&g.spc[lo..lo + m], &g.kind[lo..lo + m]);
-    // both sides in gather order, read in sequence: where j is I (sorted by
+    // the terms in gather order, read in sequence: where j is I (sorted by
     // the id of P), then where j is P (sorted by the id of I); pairs that do
     // not touch add +0.0, which changes no bit
-    let out_i = &g.out_i[i_start[0] as usize..i_start[m] as usize];
-    let out_p = &g.out_p[p_start[0] as usize..p_start[m] as usize];
-    let (i0, p0) = (i_start[0] as usize, p_start[0] as usize);
+    let g0 = g_start[0] as usize;
+    let gath = &g.gath[g0..g_start[m] as usize];
     let mut flag = false;
     for j in 0..m {
         let mut fk = DVec3::ZERO;
         let mut tk = DVec3::ZERO;
-        for o in &out_i[i_start[j] as usize - i0..i_start[j + 1] as usize - i0] {
-            fk -= o.f;
-            tk += o.t;
-        }
-        for o in &out_p[p_start[j] as usize - p0..p_start[j + 1] as usize - p0] {
+        for o in &gath[g_start[j] as usize - g0..g_start[j + 1] as usize - g0] {
             fk += o.f;
             tk += o.t;
         }

@@ -9,50 +9,56 @@ use crate::law::{self, ContactKinematics, History};
 use crate::walls::FlatWall;
 use glam::DVec3;
 
-/// What the gather needs from one side of a candidate pair: the force on P
-/// and the torque on that side's particle from the last evaluation; all zero
-/// while the pair does not touch, so that the gather adds every listed pair
-/// without a branch (a sum that starts at +0.0 is never −0.0, so adding +0.0
-/// changes no bit of it).
+/// One term of a particle's gather: a force and a torque on it from one
+/// candidate pair's last evaluation; all zero while the pair does not touch,
+/// so that the gather adds every listed pair without a branch (a sum that
+/// starts at +0.0 is never −0.0, so adding +0.0 changes no bit of it).
 ///
-/// A pair has two: P's, in `out_p` at the pair's slot (the slots where a
-/// particle is P are one run, read in sequence), and I's, in `out_i` at the
-/// pair's place in the gather order of I (`i_pos`), so that the gather reads
-/// the slots where a particle is I in sequence too instead of all over the
-/// slot array; the pair kernel scatters the I side once, which costs less
-/// than the gather's scattered loads did.
+/// A pair has two: P's (force on P, torque on P) and I's (minus the force
+/// on P, torque on I; x + (−f) is x − f bit for bit). Both lie in one array
+/// in gather order, particle by particle (`g_start`): first the pairs where
+/// it is I, by the id of P, then those where it is P, by the id of I. The
+/// gather reads it in sequence, one run per particle; the pair kernel writes
+/// each slot's two terms at `place[slot]` (P's place follows the slot order,
+/// I's is scattered).
 #[derive(Debug, Clone, Copy, Default)]
 #[repr(C)]
 pub(crate) struct SideOut {
-    /// Force on P.
+    /// Force on the particle.
     pub f: DVec3,
-    /// Torque on this side's particle (P in `out_p`, I in `out_i`).
+    /// Torque on the particle.
     pub t: DVec3,
 }
 
-/// Where the pair kernel writes a range of slots' outputs: P's side of
-/// each slot in `p` (the range's own), I's side at `i[i_pos[k]]` (anywhere:
-/// distinct slots have distinct places, so ranges on other threads never
-/// write the same element).
+/// Where the pair kernel writes a range of slots' gather terms: slot k's
+/// at `g[place[k][0]]` (P's) and `g[place[k][1]]` (I's). Every slot has its
+/// own two places, so ranges on other threads never write the same element.
 pub(super) struct OutSlots<'a> {
-    pub(super) p: &'a mut [SideOut],
-    pub(super) i_pos: &'a [u32],
-    pub(super) i: Shared<SideOut>,
+    pub(super) place: &'a [[u32; 2]],
+    pub(super) g: Shared<SideOut>,
 }
 
 impl OutSlots<'_> {
-    /// Writes slot `k`'s outputs.
+    /// Writes slot `k`'s terms.
     #[inline(always)]
     pub(super) fn put(&mut self, k: usize, f: DVec3, tp: DVec3, ti: DVec3) {
-        self.p[k] = SideOut { f, t: tp };
-        // SAFETY: `i_pos` is one-to-one, so no other slot writes this place
-        unsafe { *self.i.at(self.i_pos[k] as usize) = SideOut { f, t: ti } };
+        let [pp, pi] = self.place[k];
+        // SAFETY: `place` is one-to-one, so no other slot writes these places
+        unsafe {
+            *self.g.at(pp as usize) = SideOut { f, t: tp };
+            *self.g.at(pi as usize) = SideOut { f: -f, t: ti };
+        }
     }
 
-    /// Zeroes slot `k`'s outputs (a contact that ended).
+    /// Zeroes slot `k`'s terms (a contact that ended).
     #[inline(always)]
     pub(super) fn zero(&mut self, k: usize) {
-        self.put(k, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+        let [pp, pi] = self.place[k];
+        // SAFETY: as in `put`
+        unsafe {
+            *self.g.at(pp as usize) = SideOut::default();
+            *self.g.at(pi as usize) = SideOut::default();
+        }
     }
 }
 

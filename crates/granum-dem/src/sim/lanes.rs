@@ -5,11 +5,12 @@
 //! register). It does the same operations as the scalar kernel, so it gives
 //! the same bits whatever the width.
 
-use super::kernel::{OutSlots, PairInputs};
+use super::kernel::{OutSlots, PairInputs, SideOut};
 use super::springs::SpringsMut;
 use crate::law;
 use crate::law::lanes::{HistLanes, KinLanes, Lanes, Mask, MAX_W, V};
 use glam::DVec3;
+use std::ptr::addr_of_mut;
 
 /// Pairs per sub-range of the two-pass lane kernel (its buffers stay in L1).
 const SUB: usize = 256;
@@ -112,7 +113,7 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
     let np = inp.pos.len();
     assert!(inp.vel.len() == np && inp.omega.len() == np && inp.radius.len() == np);
     let m = pairs.len();
-    assert!(touching.len() == m && out.p.len() == m && out.i_pos.len() == m);
+    assert!(touching.len() == m && out.place.len() == m);
     assert!(couple.is_empty() || couple.len() == m);
     // the springs the law stretches have their arrays (used_kinds)
     assert!(springs.has_len(m));
@@ -155,12 +156,15 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                 )
             };
             let d = xa - xb;
-            let wrap = |d: F, len: f64, half: f64| {
+            // a function, not a closure: always inlined, so that its lane
+            // operations are compiled with the caller's target features
+            #[inline(always)]
+            fn wrap<F: Lanes<W>, const W: usize>(d: F, len: f64, half: f64) -> F {
                 let (len, half) = (F::splat(len), F::splat(half));
                 let up = d.gt(half);
                 let down = d.lt(-half);
                 up.select(d - len, down.select(d + len, d))
-            };
+            }
             let branch = V {
                 x: wrap(d.x, img_len.x, img_half.x),
                 y: wrap(d.y, img_len.y, img_half.y),
@@ -264,8 +268,8 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
 
 /// # Safety
 /// Every `bt.a`, `bt.b` must be below the length of `inp.vel`, `inp.omega` and
-/// `inp.radius`, every `bt.slot` below the length of `out.p` and
-/// `out.i_pos` (whose entries are a permutation of the places of `out.i`),
+/// `inp.radius`, every `bt.slot` below the length of `out.place` (whose
+/// entries are distinct places of `out.g`),
 /// of `couple` unless it is empty, and of each spring array the law stretches (friction
 /// coefficient not zero).
 ///
@@ -329,54 +333,79 @@ unsafe fn lanes_batch<F: Lanes<W>, const W: usize>(
     };
     // only the springs the law stretches are loaded and stored (the others
     // are zero, or restored values the law leaves as they are)
-    let springs_at = |v: &[DVec3], on: bool| -> V<F> {
-        if on {
-            // SAFETY: the caller's promise (the array has every slot)
-            unsafe { F::load3(std::array::from_fn(|l| f64s(v.get_unchecked(bt.slot[l])))) }
-        } else {
-            V::zero()
-        }
-    };
     let use_s = par.mu_s != 0.0;
     let use_r = par.mu_r != 0.0;
     let use_t = par.mu_t != 0.0;
     let mut h = HistLanes {
-        sliding: springs_at(springs.sliding, use_s),
-        rolling: springs_at(springs.rolling, use_r),
-        torsion: springs_at(springs.torsion, use_t),
+        sliding: load_springs(springs.sliding, bt.slot, use_s),
+        rolling: load_springs(springs.rolling, bt.slot, use_r),
+        torsion: load_springs(springs.torsion, bt.slot, use_t),
     };
     let (force, cpl) = law::lanes::evaluate(par, &kin, &mut h, inp.dt);
     let tp = cpl + l_p.cross(force);
     let ti = -cpl - l_i.cross(force);
     let flag = (delta / ra.min(rb)).gt(F::splat(inp.lim_min)).any();
-    // lanes 0..n to the slots (pointers to lanes >= n are never written)
-    let slot = |l: usize| bt.slot[l];
-    let dst = |f: &dyn Fn(usize) -> *mut f64| -> [*mut f64; W] { std::array::from_fn(f) };
-    let outp = out.p.as_mut_ptr();
-    // SAFETY (of the I side): `i_pos` is one-to-one and below the length of
-    // the I-side array (checked when it was built), so no other slot, on
-    // this thread or another, writes the same element
-    let ipos: [usize; W] = std::array::from_fn(|l| *out.i_pos.get_unchecked(slot(l)) as usize);
-    let outi = out.i.ptr();
-    let n = bt.n;
-    use std::ptr::addr_of_mut;
-    let f3 = |p: *mut DVec3| p as *mut f64;
-    F::store3(force, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).f))), n);
-    F::store3(tp, dst(&|l| f3(addr_of_mut!((*outp.add(slot(l))).t))), n);
-    F::store3(force, dst(&|l| f3(addr_of_mut!((*outi.add(ipos[l])).f))), n);
-    F::store3(ti, dst(&|l| f3(addr_of_mut!((*outi.add(ipos[l])).t))), n);
-    if !couple.is_empty() {
-        let cplp = couple.as_mut_ptr();
-        F::store3(cpl, dst(&|l| f3(cplp.add(slot(l)))), n);
-    }
-    let put = |v: &mut [DVec3], x: V<F>, on: bool| {
-        if on {
-            let p = v.as_mut_ptr();
-            F::store3(x, dst(&|l| f3(p.add(slot(l)))), n);
-        }
+    // lanes 0..n to the slots (pointers to lanes >= n are never written).
+    // No closure calls a lane operation here: one that the compiler did not
+    // inline would run its operations without the caller's target features.
+    // SAFETY: the places are below the length of `out.g` and one-to-one
+    // (built so by the rebuild), so no other slot, on this thread or another,
+    // writes the same element
+    let g = out.g.ptr();
+    let side = |s: usize| -> [*mut SideOut; W] {
+        std::array::from_fn(|l| g.add(out.place.get_unchecked(bt.slot[l])[s] as usize))
     };
-    put(springs.sliding, h.sliding, use_s);
-    put(springs.rolling, h.rolling, use_r);
-    put(springs.torsion, h.torsion, use_t);
+    let (p_side, i_side) = (side(0), side(1));
+    let n = bt.n;
+    F::store3(force, p_side.map(|q| addr_of_mut!((*q).f) as *mut f64), n);
+    F::store3(tp, p_side.map(|q| addr_of_mut!((*q).t) as *mut f64), n);
+    F::store3(-force, i_side.map(|q| addr_of_mut!((*q).f) as *mut f64), n);
+    F::store3(ti, i_side.map(|q| addr_of_mut!((*q).t) as *mut f64), n);
+    if !couple.is_empty() {
+        let c = couple.as_mut_ptr();
+        F::store3(cpl, bt.slot.map(|k| c.add(k) as *mut f64), n);
+    }
+    store_springs(springs.sliding, h.sliding, bt.slot, n, use_s);
+    store_springs(springs.rolling, h.rolling, bt.slot, n, use_r);
+    store_springs(springs.torsion, h.torsion, bt.slot, n, use_t);
     flag
+}
+
+/// One kind of spring of a batch's slots (zero when the law does not
+/// stretch it).
+///
+/// # Safety
+/// With `on`, every `slot[l]` below `v.len()`.
+#[inline(always)]
+unsafe fn load_springs<F: Lanes<W>, const W: usize>(
+    v: &[DVec3],
+    slot: &[usize; W],
+    on: bool,
+) -> V<F> {
+    if on {
+        // SAFETY: the caller's promise
+        unsafe { F::load3(slot.map(|k| v.as_ptr().add(k) as *const f64)) }
+    } else {
+        V::zero()
+    }
+}
+
+/// Stores lanes `0..n` of one kind of spring to the batch's slots (when the
+/// law stretches it).
+///
+/// # Safety
+/// With `on`, every `slot[l]` below `v.len()`.
+#[inline(always)]
+unsafe fn store_springs<F: Lanes<W>, const W: usize>(
+    v: &mut [DVec3],
+    x: V<F>,
+    slot: &[usize; W],
+    n: usize,
+    on: bool,
+) {
+    if on {
+        let p = v.as_mut_ptr();
+        // SAFETY: the caller's promise
+        unsafe { F::store3(x, slot.map(|k| p.add(k) as *mut f64), n) }
+    }
 }

@@ -170,16 +170,15 @@ impl Simulation {
             touching: Vec::new(),
             springs: PairSprings::new(used),
             couples: used[1] || used[2],
-            out_p: Vec::new(),
-            out_i: Vec::new(),
+            gath: Vec::new(),
             couple: Vec::new(),
             wall_slots: vec![WallSlot::default(); n * nw],
             wall_row: (0..n as u32).collect(),
             wall_touching: vec![false; n * nw],
             pairs: Vec::new(),
             p_start: Vec::new(),
-            i_start: Vec::new(),
-            i_pos: Vec::new(),
+            g_start: Vec::new(),
+            place: Vec::new(),
             prev: store::PrevSlots {
                 springs: PairSprings::new(used),
                 ..Default::default()
@@ -358,15 +357,14 @@ impl Simulation {
         let contacts = b(&self.pairs)
             + b(&self.touching)
             + self.springs.bytes()
-            + b(&self.out_p)
-            + b(&self.out_i)
+            + b(&self.gath)
             + b(&self.couple)
             + b(&self.wall_slots)
             + b(&self.wall_row)
             + b(&self.wall_touching)
             + b(&self.p_start)
-            + b(&self.i_start)
-            + b(&self.i_pos)
+            + b(&self.g_start)
+            + b(&self.place)
             + b(&self.prev.pairs)
             + b(&self.prev.touching)
             + self.prev.springs.bytes()

@@ -105,19 +105,16 @@ impl Simulation {
         // the contact storage: gather inputs zero, springs and flags merged
         keep_len(&mut self.touching, m);
         self.springs.set_len_like(m, &self.prev.springs);
-        keep_len(&mut self.out_p, m);
-        keep_len(&mut self.out_i, m);
+        keep_len(&mut self.gath, 2 * m);
         if self.couples {
             keep_len(&mut self.couple, m);
         }
         {
-            let (so, si) = (Shared::new(&mut self.out_p), Shared::new(&mut self.out_i));
-            let sc = Shared::new(&mut self.couple);
+            let (sg, sc) = (Shared::new(&mut self.gath), Shared::new(&mut self.couple));
             chunks(pool, m, 4 * PAIR_CHUNK, |lo, hi| {
                 // SAFETY: chunks are disjoint
                 unsafe {
-                    so.range(lo, hi).fill(SideOut::default());
-                    si.range(lo, hi).fill(SideOut::default());
+                    sg.range(2 * lo, 2 * hi).fill(SideOut::default());
                     if !sc.is_empty() {
                         sc.range(lo, hi).fill(DVec3::ZERO);
                     }
@@ -214,22 +211,34 @@ impl Simulation {
                 false
             });
         }
-        // each slot's place in that order (i_list is a permutation of the
-        // slots, so every place is written once)
-        keep_len(&mut self.i_pos, m);
+        // the gather order: particle k's terms where it is I, then where it
+        // is P, from g_start[k] = i_start[k] + p_start[k]; slot k = (a, b)
+        // has P's term at k + i_start[a + 1] and I's at x + p_start[b], x its
+        // index in i_list (a permutation of the slots, so every place is
+        // written once)
+        let g_start: Vec<u32> = (0..=n).map(|k| i_start[k] + p_start[k]).collect();
+        keep_len(&mut self.place, m);
         {
-            let sp = Shared::new(&mut self.i_pos);
-            let (i_start, i_list) = (&i_start, &i_list);
+            // one u32 per element: a slot's two places are written by the
+            // runs of two different particles
+            let sp = Shared::new(self.place.as_flattened_mut());
+            let (i_start, i_list, p_start) = (&i_start, &i_list, &p_start);
             chunks(pool, n, pchunk, |lo, hi| {
-                for x in i_start[lo] as usize..i_start[hi] as usize {
-                    // SAFETY: distinct places hold distinct slots
-                    unsafe { *sp.at(i_list[x] as usize) = x as u32 };
+                for a in lo..hi {
+                    for k in p_start[a] as usize..p_start[a + 1] as usize {
+                        // SAFETY: the runs of distinct particles are distinct
+                        unsafe { *sp.at(2 * k) = k as u32 + i_start[a + 1] };
+                    }
+                    for x in i_start[a] as usize..i_start[a + 1] as usize {
+                        // SAFETY: distinct places hold distinct slots
+                        unsafe { *sp.at(2 * i_list[x] as usize + 1) = x as u32 + p_start[a] };
+                    }
                 }
                 false
             });
         }
         self.p_start = p_start;
-        self.i_start = i_start;
+        self.g_start = g_start;
     }
 }
 

@@ -17,8 +17,8 @@ use std::sync::Arc;
 ///
 /// Contact storage is a struct of arrays over the candidate pairs of the
 /// Verlet list, one slot per pair: the pair (P, I), the springs and a touching
-/// flag (read and written by the pair kernel), P's side of the gather
-/// inputs (`out_p`; I's side is in gather order, `out_i`) and the couple (written only, for
+/// flag (read and written by the pair kernel), the two places of its
+/// gather terms (the terms themselves are in gather order) and the couple (written only, for
 /// [`ContactView`](crate::sim::ContactView)). Slots are sorted by the index of
 /// P, then by the id of I, so the pairs where a particle is P are one
 /// contiguous run, already in the order of the gather;
@@ -44,11 +44,9 @@ pub struct Simulation {
     /// Whether a contact can have a couple (some species pair has rolling or
     /// torsion friction); without, `couple` stays empty and reads as zero.
     pub(super) couples: bool,
-    /// P's side of each slot's output (force on P, torque on P).
-    pub(super) out_p: Vec<SideOut>,
-    /// I's side (force on P, torque on I), at each slot's place in the
-    /// gather order of I: slot k's is `out_i[i_pos[k]]`.
-    pub(super) out_i: Vec<SideOut>,
+    /// The gather's terms, two per slot, in gather order: particle k's are
+    /// `gath[g_start[k]..g_start[k + 1]]` (see [`super::kernel::SideOut`]).
+    pub(super) gath: Vec<SideOut>,
     pub(super) couple: Vec<DVec3>,
     /// Flat-wall slots, `walls.len()` per particle, in rows that stay put
     /// when the particles are re-sorted: particle k's slot for wall w is
@@ -63,15 +61,16 @@ pub struct Simulation {
     /// step. Set again from the slots whenever they change outside the
     /// gather.
     pub(super) wall_touching: Vec<bool>,
-    /// The gather of particle k adds, in the order of the partner ids (P has
-    /// the lower id): the pairs where k is I, `out_i[i_start[k]..i_start[k + 1]]`
-    /// (sorted by the id of P), then the slots where k is P,
-    /// `out_p[p_start[k]..p_start[k + 1]]` (sorted by the id of I).
+    /// The slots where particle k is P: `p_start[k]..p_start[k + 1]`
+    /// (sorted by the id of I).
     pub(super) p_start: Vec<u32>,
-    pub(super) i_start: Vec<u32>,
-    /// Each slot's place in the gather order of I (a permutation of the
-    /// slots, so the pair kernel's scattered writes to `out_i` never meet).
-    pub(super) i_pos: Vec<u32>,
+    /// Particle k's gather terms: `gath[g_start[k]..g_start[k + 1]]`, in
+    /// the order of the partner ids (P has the lower id): the pairs where k
+    /// is I (by the id of P), then those where it is P (by the id of I).
+    pub(super) g_start: Vec<u32>,
+    /// Each slot's two places in `gath`: P's term, I's term (all distinct, so
+    /// the pair kernel's scattered writes never meet).
+    pub(super) place: Vec<[u32; 2]>,
     /// The slots of the list before the last rebuild (what the rebuild
     /// merges the springs from; their buffers are reused for the next list).
     pub(super) prev: PrevSlots,
