@@ -302,6 +302,9 @@ fn couples_after_a_long_run_are_its_last_steps() {
             .filter(|c| c.1[1] != bits(DVec3::ZERO))
             .count();
         assert!(couples > 300, "only {couples} contacts with a couple");
-        assert!(a == b, "{threads} thread(s): one run of 1000 steps differs from 1000 steps");
+        assert!(
+            a == b,
+            "{threads} thread(s): one run of 1000 steps differs from 1000 steps"
+        );
     }
 }

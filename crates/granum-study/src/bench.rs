@@ -78,7 +78,8 @@ pub fn cg_overhead(
     samples: u64,
     threads: usize,
 ) -> Result<CgOverhead, BenchError> {
-    let mut sim = reference_simulation(data, BenchModel::Full, threads, true, KernelChoice::Lanes)?;
+    let mut sim =
+        reference_simulation(data, BenchModel::Full, threads, true, KernelChoice::Avx512)?;
     let cg = CoarseGrainer::new(Gaussian::new(1.0)?, Grid::study_default());
     let mut avg = TimeAverager::new(&cg, 0.0, 1e9, 8)?;
     let mut buf = SampleBuffers::default();

@@ -106,7 +106,7 @@ pub fn ingest_rates(
             "need at least 2 frames, every >= 1 step",
         ));
     }
-    let mut sim = reference_simulation(data, BenchModel::Full, 1, true, KernelChoice::Lanes)?;
+    let mut sim = reference_simulation(data, BenchModel::Full, 1, true, KernelChoice::Avx512)?;
     sim.run(warmup)?;
     let b = data.bounds;
     let bx = ExportBox {

@@ -58,9 +58,10 @@ pub fn particles_from_lammps(data: &LammpsData, wall_velocity: f64) -> Particles
 /// Which pair kernel a benchmark may use (all give the same bits).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum KernelChoice {
-    /// The engine's default: 4 lanes (AVX2 on x86_64).
+    /// 4 lanes (AVX2 on x86_64).
     Lanes,
-    /// 8 lanes (AVX-512) where the CPU has them, else as `Lanes`.
+    /// The engine's default: 8 lanes (AVX-512) where the CPU has them, else
+    /// as `Lanes`.
     Avx512,
     /// The one-pair-at-a-time kernel.
     Scalar,

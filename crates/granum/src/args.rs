@@ -163,10 +163,10 @@ impl ModelName {
 /// A pair kernel a benchmark may use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum KernelName {
-    /// What runs use: 4 lanes (AVX2).
+    /// 4 lanes (AVX2).
     #[value(alias = "avx2")]
     Lanes,
-    /// 8 lanes (AVX-512) where the CPU has them.
+    /// What runs use: 8 lanes (AVX-512) where the CPU has them, else 4.
     Avx512,
     /// One pair at a time.
     Scalar,
@@ -542,7 +542,7 @@ pub struct CellBenchArgs {
     pub no_sort: bool,
     /// Pair kernels to measure (comma separated; each with every thread count,
     /// interleaved so that all see the same machine load).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "lanes")]
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "avx512")]
     pub kernels: Vec<KernelName>,
 }
 

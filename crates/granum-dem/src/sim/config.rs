@@ -37,18 +37,17 @@ pub struct SimConfig {
     /// for testing that.
     pub simd: bool,
     /// With `simd`: use the 8-lane AVX-512 kernel where the CPU has AVX-512F
-    /// (else the 4-lane AVX2 kernel). Bit-identical either way. Off by
-    /// default: on the AMD EPYC (AVX-512F) we measure on, 8 lanes ran at
-    /// 0.90-0.96 of the speed of 4 on the reference cell; the kernel is
-    /// bound by loading each contact's springs and its particles' velocities
-    /// from memory, not by arithmetic (docs/performance-log.md).
+    /// (else the 4-lane AVX2 kernel). Bit-identical either way. On by
+    /// default: on the AMD EPYC (AVX-512F) we measure on, 8 lanes run at
+    /// 1.05-1.28 of the speed of 4 on the reference cell and 1.10 on two
+    /// threads of a paper shear state (docs/performance-log.md, row 35).
     pub avx512: bool,
 }
 
 impl SimConfig {
     /// Settings for time step `dt` in `domain`, everything else at its default:
     /// no gravity, skin 0.1, one thread, spatial sorting and SIMD lanes on
-    /// (4 lanes: AVX-512 off),
+    /// (8 lanes where the CPU has AVX-512F),
     /// a step above t_c/5 refused, both overlap limits 0.5.
     pub fn new(dt: f64, domain: Domain) -> Self {
         Self {
@@ -62,7 +61,7 @@ impl SimConfig {
             max_overlap_fraction: 0.5,
             max_overlap_fraction_fixed: 0.5,
             simd: true,
-            avx512: false,
+            avx512: true,
         }
     }
 }

@@ -67,7 +67,11 @@ impl Simulation {
             let sh = self.springs.shared();
             let sg = Shared::new(&mut self.gath);
             let place = &self.place;
-            let sc = Shared::new(if couples { &mut self.couple[..] } else { &mut [] });
+            let sc = Shared::new(if couples {
+                &mut self.couple[..]
+            } else {
+                &mut []
+            });
             let inp = PairInputs {
                 pos,
                 vel,

@@ -124,16 +124,7 @@ pub(super) fn pair_range<'p>(
         let mut h = springs.get(j);
         let mut c = DVec3::ZERO;
         let mut o = PairOut::default();
-        flag |= pair_kernel(
-            inp,
-            &params,
-            a,
-            b,
-            &mut touching[j],
-            &mut h,
-            &mut o,
-            &mut c,
-        );
+        flag |= pair_kernel(inp, &params, a, b, &mut touching[j], &mut h, &mut o, &mut c);
         out.put(j, o.f, o.tp, o.ti);
         springs.put(j, &h);
         if let Some(x) = couple.get_mut(j) {

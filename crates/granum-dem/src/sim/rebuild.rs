@@ -229,9 +229,10 @@ impl Simulation {
                         // SAFETY: the runs of distinct particles are distinct
                         unsafe { *sp.at(2 * k) = k as u32 + i_start[a + 1] };
                     }
-                    for x in i_start[a] as usize..i_start[a + 1] as usize {
+                    let x0 = i_start[a] as usize;
+                    for (x, &k) in i_list[x0..i_start[a + 1] as usize].iter().enumerate() {
                         // SAFETY: distinct places hold distinct slots
-                        unsafe { *sp.at(2 * i_list[x] as usize + 1) = x as u32 + p_start[a] };
+                        unsafe { *sp.at(2 * k as usize + 1) = (x0 + x) as u32 + p_start[a] };
                     }
                 }
                 false
