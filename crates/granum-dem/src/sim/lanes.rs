@@ -4,6 +4,11 @@
 //! lanes ([`crate::law::lanes`]: 4 per AVX2 register, 8 per AVX-512
 //! register). It does the same operations as the scalar kernel, so it gives
 //! the same bits whatever the width.
+//!
+//! No closure here calls a lane operation: the compiler need not inline a
+//! closure, and one it does not inline runs its intrinsics as calls without
+//! the caller's target features (perf then shows `core::core_arch` symbols
+//! of their own). Helpers that use lanes are `#[inline(always)]` functions.
 
 use super::kernel::{OutSlots, PairInputs, SideOut};
 use super::springs::SpringsMut;
