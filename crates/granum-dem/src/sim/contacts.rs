@@ -84,101 +84,61 @@ impl Simulation {
     /// Calls `f` for every active contact: particle pairs by the id of P,
     /// then of I; then wall contacts by the id of the particle, then the wall.
     pub fn for_each_contact(&self, mut f: impl FnMut(ContactView)) {
+        let p = &self.particles;
         let img = self.cfg.domain.image();
         let order = self.by_id();
         for k in self.slots_in(&order) {
-            if self.touching[k] {
-                f(self.pair_view(k, &img));
+            if !self.touching[k] {
+                continue;
             }
+            let [a, b] = self.pairs[k];
+            let (a, b) = (a as usize, b as usize);
+            let [pp, pi] = self.place[k];
+            let (o, oi) = (&self.gath[pp as usize], &self.gath[pi as usize]);
+            let branch = img.apply(p.pos[a] - p.pos[b]);
+            let r = branch.length();
+            let n = branch / r;
+            let delta = p.radius[a] + p.radius[b] - r;
+            f(ContactView {
+                p: a,
+                partner: ContactPartner::Particle(b),
+                force_on_p: o.f,
+                couple_on_p: self.couple.get(k).copied().unwrap_or(DVec3::ZERO),
+                torque_on_p: o.t,
+                torque_on_i: oi.t,
+                normal: n,
+                branch,
+                contact_point: p.pos[a] - (p.radius[a] - 0.5 * delta) * n,
+                delta,
+                history: self.springs.get(k),
+            });
         }
         let nw = self.walls.len();
-        for &a in &order {
-            for w in 0..nw {
-                if let Some(c) = self.wall_view(a as usize, w) {
-                    f(c);
-                }
+        for (a, w) in order
+            .iter()
+            .flat_map(|&a| (0..nw).map(move |w| (a as usize, w)))
+        {
+            let s = &self.wall_slots[self.wall_slot_index(a, w)];
+            if !s.touching {
+                continue;
             }
+            let wall = &self.walls[w];
+            let sdist = wall.distance(p.pos[a]);
+            let n = -wall.outward_normal;
+            let delta = p.radius[a] - sdist;
+            f(ContactView {
+                p: a,
+                partner: ContactPartner::Wall(w),
+                force_on_p: s.f,
+                couple_on_p: s.couple,
+                torque_on_p: s.tau,
+                torque_on_i: DVec3::ZERO,
+                normal: n,
+                branch: sdist * n,
+                contact_point: p.pos[a] - (p.radius[a] - 0.5 * delta) * n,
+                delta,
+                history: s.hist,
+            });
         }
-    }
-
-    /// Whether every particle id is distinct (they are unless a caller built
-    /// the particles by hand with repeated ids).
-    pub(crate) fn ids_unique(&self) -> bool {
-        self.ids_unique
-    }
-
-    /// Calls `f` for every active contact particle by particle, by id: the
-    /// particle's pairs as P by the id of I, then its wall contacts from the
-    /// last wall to the first (the order of the key (id of P, id of I or
-    /// `u32::MAX` − wall) that the diagnostics sum in).
-    pub(crate) fn for_each_contact_by_particle(&self, mut f: impl FnMut(ContactView)) {
-        let img = self.cfg.domain.image();
-        let order = self.by_id();
-        let nw = self.walls.len();
-        for &a in &order {
-            let a = a as usize;
-            for k in self.p_start[a] as usize..self.p_start[a + 1] as usize {
-                if self.touching[k] {
-                    f(self.pair_view(k, &img));
-                }
-            }
-            for w in (0..nw).rev() {
-                if let Some(c) = self.wall_view(a, w) {
-                    f(c);
-                }
-            }
-        }
-    }
-
-    /// The contact of touching slot `k`.
-    fn pair_view(&self, k: usize, img: &crate::domain::MinImage) -> ContactView {
-        let p = &self.particles;
-        let [a, b] = self.pairs[k];
-        let (a, b) = (a as usize, b as usize);
-        let [pp, pi] = self.place[k];
-        let (o, oi) = (&self.gath[pp as usize], &self.gath[pi as usize]);
-        let branch = img.apply(p.pos[a] - p.pos[b]);
-        let r = branch.length();
-        let n = branch / r;
-        let delta = p.radius[a] + p.radius[b] - r;
-        ContactView {
-            p: a,
-            partner: ContactPartner::Particle(b),
-            force_on_p: o.f,
-            couple_on_p: self.couple.get(k).copied().unwrap_or(DVec3::ZERO),
-            torque_on_p: o.t,
-            torque_on_i: oi.t,
-            normal: n,
-            branch,
-            contact_point: p.pos[a] - (p.radius[a] - 0.5 * delta) * n,
-            delta,
-            history: self.springs.get(k),
-        }
-    }
-
-    /// Particle `a`'s contact with wall `w`, if they touch.
-    fn wall_view(&self, a: usize, w: usize) -> Option<ContactView> {
-        let p = &self.particles;
-        let s = &self.wall_slots[self.wall_slot_index(a, w)];
-        if !s.touching {
-            return None;
-        }
-        let wall = &self.walls[w];
-        let sdist = wall.distance(p.pos[a]);
-        let n = -wall.outward_normal;
-        let delta = p.radius[a] - sdist;
-        Some(ContactView {
-            p: a,
-            partner: ContactPartner::Wall(w),
-            force_on_p: s.f,
-            couple_on_p: s.couple,
-            torque_on_p: s.tau,
-            torque_on_i: DVec3::ZERO,
-            normal: n,
-            branch: sdist * n,
-            contact_point: p.pos[a] - (p.radius[a] - 0.5 * delta) * n,
-            delta,
-            history: s.hist,
-        })
     }
 }
