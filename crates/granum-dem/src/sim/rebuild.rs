@@ -1,7 +1,7 @@
 //! The Verlet-list rebuild: the optional spatial sort, the new list, the
 //! contact slots sorted by P then by the id of I, the springs of touching
-//! pairs merged over from the previous list, and the per-particle gather
-//! lists.
+//! pairs merged over from the previous list, and the gather order (each
+//! particle's run of terms, each slot's two places in it).
 
 use super::kernel::SideOut;
 use super::parallel::{chunk_len, chunks, Shared, PAIR_CHUNK, PARTICLE_CHUNK};
