@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The gates CI runs besides the tests: formatting, clippy with warnings
 # denied, the API docs with warnings denied, a build at the declared minimum
-# Rust version, and the no-fused-multiply-add check of the kernels.
+# Rust version, the no-fused-multiply-add check of the kernels and the check
+# that their lane operations are inlined.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 step() { echo "== lint: $*" >&2; }
@@ -31,3 +32,6 @@ fi
 step "no fused multiply-add in the kernels"
 cargo build --release -p granum --quiet
 scripts/check-no-fma.sh target/release/granum
+
+step "every lane operation inlined in the lane kernels"
+scripts/check-lanes-inlined.sh target/release/granum
