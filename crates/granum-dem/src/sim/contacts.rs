@@ -83,6 +83,11 @@ impl Simulation {
 
     /// Calls `f` for every active contact: particle pairs by the id of P,
     /// then of I; then wall contacts by the id of the particle, then the wall.
+    ///
+    /// The pairs' couples are those of the last force pass of the last
+    /// [`Self::run`] call (or of [`Self::prepare`]); after a `run` that
+    /// returned an error before its last step they may be older than the
+    /// forces and torques shown beside them.
     pub fn for_each_contact(&self, mut f: impl FnMut(ContactView)) {
         let p = &self.particles;
         let img = self.cfg.domain.image();

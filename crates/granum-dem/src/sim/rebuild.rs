@@ -216,6 +216,11 @@ impl Simulation {
         // has P's term at k + i_start[a + 1] and I's at x + p_start[b], x its
         // index in i_list (a permutation of the slots, so every place is
         // written once)
+        // the places are u32 (the lane kernel writes through them unchecked)
+        assert!(
+            2 * m <= u32::MAX as usize,
+            "{m} candidate pairs: too many for u32 places"
+        );
         let g_start: Vec<u32> = (0..=n).map(|k| i_start[k] + p_start[k]).collect();
         keep_len(&mut self.place, m);
         {
