@@ -274,9 +274,9 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
 /// # Safety
 /// Every `bt.a`, `bt.b` must be below the length of `inp.vel`, `inp.omega` and
 /// `inp.radius`, every `bt.slot` below the length of `out.place` (whose
-/// entries are distinct places of `out.g`),
-/// of `couple` unless it is empty, and of each spring array the law stretches (friction
-/// coefficient not zero).
+/// entries are distinct places of `out.g`), of `couple` unless it is empty,
+/// and of each spring array the law stretches (friction coefficient not
+/// zero).
 ///
 /// The scalar `pair_kernel` for the touching pairs of a batch, one per lane;
 /// stores lanes `0..bt.n`.

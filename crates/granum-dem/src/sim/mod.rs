@@ -150,11 +150,7 @@ impl Simulation {
         let nw = walls.len();
         let uniform = uniform_params(&species);
         let used = springs::used_kinds(&species);
-        let ids_unique = {
-            let mut ids = particles.id.clone();
-            ids.sort_unstable();
-            ids.windows(2).all(|w| w[0] != w[1])
-        };
+        let ids_unique = rebuild::ids_are_unique(&particles.id);
         let kernel = match (&uniform, cfg.simd) {
             (Some(_), true) => KernelKind::best_lanes(cfg.avx512),
             _ => KernelKind::Scalar,

@@ -22,7 +22,7 @@ impl Simulation {
     /// Rebuilds the Verlet list (after an optional spatial sort) and carries the
     /// springs of every touching pair over.
     ///
-    /// The old slots are kept (swapped into the `prev_*` buffers) and merged
+    /// The old slots are kept (swapped into `prev`) and merged
     /// into the new ones: a particle's pairs as P are one run in both lists,
     /// sorted by the id of I, so each new slot takes its springs from the old
     /// run of the same particle in one pass (P is the pair's lower id, so the
@@ -268,6 +268,11 @@ pub(super) fn keep_len<T: Clone + Default>(v: &mut Vec<T>, m: usize) {
         v.reserve_exact(m + m / 16);
     }
     v.resize(m, T::default());
+}
+
+/// Whether every id in `ids` is distinct.
+pub(super) fn ids_are_unique(ids: &[u32]) -> bool {
+    IdIndex::new(ids).1
 }
 
 /// Particle index by id: a table when the ids are dense enough, else a

@@ -18,8 +18,8 @@ use std::sync::Arc;
 /// Contact storage is a struct of arrays over the candidate pairs of the
 /// Verlet list, one slot per pair: the pair (P, I), the springs and a touching
 /// flag (read and written by the pair kernel), the two places of its
-/// gather terms (the terms themselves are in gather order) and the couple (written only, for
-/// [`ContactView`](crate::sim::ContactView)). Slots are sorted by the index of
+/// gather terms (the terms themselves are in gather order) and the couple
+/// (written only, for [`ContactView`](crate::sim::ContactView)). Slots are sorted by the index of
 /// P, then by the id of I, so the pairs where a particle is P are one
 /// contiguous run, already in the order of the gather;
 /// [`Simulation::for_each_contact`] visits the runs by the id of P, so its
