@@ -2,7 +2,7 @@
 //! the periodic wrap, and the displacement test that decides whether the
 //! Verlet list must be rebuilt before the forces.
 
-use super::parallel::{chunk_len, chunks, Shared, PARTICLE_CHUNK};
+use super::parallel::{chunk_len, chunks_reduce, Shared, PARTICLE_CHUNK};
 use super::store::Simulation;
 use crate::domain::Domain;
 use crate::particles::{Kind, Particles};
@@ -15,9 +15,12 @@ impl Simulation {
     /// (it was not built for this particle count), or when the two largest
     /// displacements since the last build add up to the skin, less 1e-9 of it
     /// for rounding (docs/physics.md §2.1), both as they are and relative to
-    /// the centre of their bounding box. The per-particle half-skin test of
-    /// the drift only decides whether those two displacements are looked up:
-    /// while no particle has moved half the skin, no pair can be missing.
+    /// the centre of their bounding box. Each chunk of the drift returns its
+    /// largest displacement, and its two largest once one exceeds half the
+    /// skin (while none does, no pair can be missing); the shifted test
+    /// takes two more passes, run only when the first says rebuild. All of
+    /// it runs in the chunks' parallel loops: the answer is a maximum, the
+    /// same in any order.
     pub(super) fn kick_drift(&mut self, dt: f64, half: f64) -> bool {
         let domain = self.cfg.domain;
         let img = domain.image();
@@ -53,16 +56,24 @@ impl Simulation {
             dt,
             half,
         };
-        let far = chunks(self.pool.as_deref(), n, chunk, |lo, hi| {
-            // SAFETY: chunks are disjoint
-            let (pos, vel, omega) =
-                unsafe { (sp.range(lo, hi), sv.range(lo, hi), sw.range(lo, hi)) };
-            kick_drift_range(&inp, lo, pos, vel, omega)
-        });
+        let pool = self.pool.as_deref();
+        let top = chunks_reduce(
+            pool,
+            n,
+            chunk,
+            |lo, hi| {
+                // SAFETY: chunks are disjoint
+                let (pos, vel, omega) =
+                    unsafe { (sp.range(lo, hi), sv.range(lo, hi), sw.range(lo, hi)) };
+                kick_drift_range(&inp, lo, pos, vel, omega)
+            },
+            Top2::default(),
+            Top2::merge,
+        );
         if stale {
             return true;
         }
-        if !far {
+        if top.d1 <= lim {
             return false;
         }
         // Some particle moved more than half the skin. A pair missing from the
@@ -73,32 +84,78 @@ impl Simulation {
         // the displacements' bounding box (a pour falls as a body: its
         // displacements are large but nearly equal).
         let skin = self.nlist.skin * (1.0 - 1e-9);
-        let disp = |k: usize| img.apply(self.particles.pos[k] - x_ref[k]);
-        let top2 = |c: DVec3| {
-            let (mut d1, mut d2) = (0.0f64, 0.0f64);
-            for k in 0..n {
-                let d = (disp(k) - c).length_squared();
-                if d > d2 {
-                    if d > d1 {
-                        d2 = d1;
-                        d1 = d;
-                    } else {
-                        d2 = d;
-                    }
-                }
-            }
-            d1.sqrt() + d2.sqrt()
-        };
-        if top2(DVec3::ZERO) <= skin {
+        if top.sum() <= skin {
             return false;
         }
-        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for k in 0..n {
-            let d = disp(k);
-            lo = lo.min(d);
-            hi = hi.max(d);
+        let pos = &self.particles.pos;
+        let disp = |k: usize| img.apply(pos[k] - x_ref[k]);
+        let (lo, hi) = chunks_reduce(
+            pool,
+            n,
+            chunk,
+            |a, b| {
+                let (mut lo, mut hi) =
+                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+                for k in a..b {
+                    let d = disp(k);
+                    lo = lo.min(d);
+                    hi = hi.max(d);
+                }
+                (lo, hi)
+            },
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(l0, h0), (l1, h1)| (l0.min(l1), h0.max(h1)),
+        );
+        let c = 0.5 * (lo + hi);
+        let top = chunks_reduce(
+            pool,
+            n,
+            chunk,
+            |a, b| {
+                let mut t = Top2::default();
+                for k in a..b {
+                    t.push((disp(k) - c).length_squared());
+                }
+                t
+            },
+            Top2::default(),
+            Top2::merge,
+        );
+        top.sum() > skin
+    }
+}
+
+/// The two largest of a set of squared displacements (0 when there are
+/// fewer). They are the same values whatever the order in which the set is
+/// visited or split, so merging the chunks' in any order gives the same bits.
+#[derive(Debug, Clone, Copy, Default)]
+struct Top2 {
+    d1: f64,
+    d2: f64,
+}
+
+impl Top2 {
+    #[inline(always)]
+    fn push(&mut self, d: f64) {
+        if d > self.d2 {
+            if d > self.d1 {
+                self.d2 = self.d1;
+                self.d1 = d;
+            } else {
+                self.d2 = d;
+            }
         }
-        top2(0.5 * (lo + hi)) > skin
+    }
+
+    fn merge(mut self, o: Top2) -> Top2 {
+        self.push(o.d1);
+        self.push(o.d2);
+        self
+    }
+
+    /// The sum of the two displacements.
+    fn sum(&self) -> f64 {
+        self.d1.sqrt() + self.d2.sqrt()
     }
 }
 
@@ -119,8 +176,10 @@ struct DriftInputs<'a> {
 }
 
 /// Kick and drift of particles `lo..lo + pos.len()` (docs/physics.md §2 steps 2–3);
-/// returns whether one of them moved more than half the skin since the last
-/// list build (then the caller looks closer).
+/// returns the largest squared displacement since the last list build and,
+/// when it exceeds (skin/2)², the second largest too (else 0: then the
+/// caller only needs the second largest where some other chunk's particle
+/// moved half the skin, and it is this chunk's largest or lies there).
 #[inline(never)]
 fn kick_drift_range(
     g: &DriftInputs,
@@ -128,7 +187,7 @@ fn kick_drift_range(
     pos: &mut [DVec3],
     vel: &mut [DVec3],
     omega: &mut [DVec3],
-) -> bool {
+) -> Top2 {
     let m = pos.len();
     let (vel, omega) = (&mut vel[..m], &mut omega[..m]);
     let (force, torque) = (&g.force[lo..lo + m], &g.torque[lo..lo + m]);
@@ -150,12 +209,26 @@ fn kick_drift_range(
         *x = g.domain.wrap(*x);
     }
     if g.x_ref.is_empty() {
-        return false;
+        return Top2::default();
     }
     let x_ref = &g.x_ref[lo..lo + m];
-    let mut moved = false;
+    let disp2 = |j: usize| g.img.apply(pos[j] - x_ref[j]).length_squared();
+    // the largest squared displacement, in a loop the compiler vectorizes
+    // (the select is `maxpd`, exact in any order)
+    let mut top = 0.0f64;
     for j in 0..m {
-        moved |= g.img.apply(pos[j] - x_ref[j]).length_squared() > g.lim;
+        let d = disp2(j);
+        top = if d > top { d } else { top };
     }
-    moved
+    if top <= g.lim {
+        // no particle of the chunk moved half the skin: if another chunk's
+        // did, the largest displacement is there, and the second largest
+        // is there or this chunk's largest
+        return Top2 { d1: top, d2: 0.0 };
+    }
+    let mut t = Top2::default();
+    for j in 0..m {
+        t.push(disp2(j));
+    }
+    t
 }

@@ -66,19 +66,34 @@ pub(super) fn chunks(
     chunk: usize,
     f: impl Fn(usize, usize) -> bool + Sync,
 ) -> bool {
+    chunks_reduce(pool, n, chunk, f, false, |a, b| a | b)
+}
+
+/// Runs `f(lo, hi)` over `[0, n)` in chunks (in parallel when `par`) and
+/// combines the results with `merge`, starting from `none`. With several
+/// threads the results are combined in no fixed order, so `merge` must give
+/// the same bits in any order (a flag's OR, a maximum).
+pub(super) fn chunks_reduce<T: Copy + Send + Sync>(
+    pool: Option<&rayon::ThreadPool>,
+    n: usize,
+    chunk: usize,
+    f: impl Fn(usize, usize) -> T + Sync,
+    none: T,
+    merge: impl Fn(T, T) -> T + Sync,
+) -> T {
     let nc = n.div_ceil(chunk);
     if let (Some(pool), true) = (pool, nc > 1) {
         pool.install(|| {
             (0..nc)
                 .into_par_iter()
                 .map(|c| f(c * chunk, ((c + 1) * chunk).min(n)))
-                .reduce(|| false, |a, b| a | b)
+                .reduce(|| none, &merge)
         })
     } else {
-        let mut any = false;
+        let mut all = none;
         for c in 0..nc {
-            any |= f(c * chunk, ((c + 1) * chunk).min(n));
+            all = merge(all, f(c * chunk, ((c + 1) * chunk).min(n)));
         }
-        any
+        all
     }
 }
