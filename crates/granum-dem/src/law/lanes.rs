@@ -78,6 +78,40 @@ pub trait Lanes<const W: usize>: Lane {
     /// # Safety
     /// Each `dst[l]`, l < n, must point to three writable f64.
     unsafe fn store3(v: V<Self>, dst: [*mut f64; W], n: usize);
+
+    /// Whether [`Lanes::compact`] and [`Lanes::compact_index`] are single
+    /// instructions (else the lane driver appends lane by lane).
+    const COMPRESS: bool = false;
+
+    /// Stores the lanes whose bit is set in `mask`, in lane order, at
+    /// `dst[0..]` (as many as bits are set); may write all `W` places.
+    ///
+    /// # Safety
+    /// `dst` must point to `W` writable f64.
+    #[inline(always)]
+    unsafe fn compact(self, mask: u32, dst: *mut f64) {
+        let a = self.to_array();
+        let mut c = 0;
+        for (l, &x) in a.iter().enumerate() {
+            // SAFETY: c <= l < W
+            unsafe { *dst.add(c) = x };
+            c += ((mask >> l) & 1) as usize;
+        }
+    }
+
+    /// [`Lanes::compact`] for `W` indices.
+    ///
+    /// # Safety
+    /// `dst` must point to `W` writable usize.
+    #[inline(always)]
+    unsafe fn compact_index(src: &[usize; W], mask: u32, dst: *mut usize) {
+        let mut c = 0;
+        for (l, &x) in src.iter().enumerate() {
+            // SAFETY: c <= l < W
+            unsafe { *dst.add(c) = x };
+            c += ((mask >> l) & 1) as usize;
+        }
+    }
 }
 
 /// A per-lane mask.
@@ -403,6 +437,27 @@ mod avx512 {
                         n - 4,
                     );
                 }
+            }
+        }
+
+        const COMPRESS: bool = true;
+
+        // the compress into a register, then a full store: the compress
+        // with a memory operand is slow on some AMD cores
+        #[inline(always)]
+        unsafe fn compact(self, mask: u32, dst: *mut f64) {
+            // SAFETY: the caller's promise (W writable f64)
+            unsafe { _mm512_storeu_pd(dst, _mm512_maskz_compress_pd(mask as __mmask8, self.0)) }
+        }
+
+        #[inline(always)]
+        unsafe fn compact_index(src: &[usize; W], mask: u32, dst: *mut usize) {
+            // usize is 64 bits on x86_64
+            // SAFETY: `src` holds W readable, `dst` W writable 64-bit values
+            unsafe {
+                let v = _mm512_loadu_si512(src.as_ptr() as *const _);
+                let c = _mm512_maskz_compress_epi64(mask as __mmask8, v);
+                _mm512_storeu_si512(dst as *mut _, c);
             }
         }
     }

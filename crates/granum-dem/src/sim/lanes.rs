@@ -36,6 +36,25 @@ struct Touching {
     r2: [f64; BUF],
 }
 
+/// The 8 flags as bits (bit l: `f[l]`): a bool is one byte, 0 or 1, and
+/// the multiply gathers bit 0 of each byte into the top byte.
+#[inline(always)]
+fn flag_bits(f: &[bool; 8]) -> u32 {
+    // SAFETY: [bool; 8] is 8 bytes
+    let x = u64::from_le_bytes(unsafe { std::mem::transmute::<[bool; 8], [u8; 8]>(*f) });
+    (x.wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
+}
+
+/// Sets `f[l]` to bit l of `bits`: each byte gets the bit its lane selects,
+/// then 0 or 1 from its top bit.
+#[inline(always)]
+fn set_flags(f: &mut [bool; 8], bits: u32) {
+    let x = ((bits & 0xff) as u64).wrapping_mul(0x0101_0101_0101_0101) & 0x8040_2010_0804_0201;
+    let x = (x.wrapping_add(0x7f7f_7f7f_7f7f_7f7f) >> 7) & 0x0101_0101_0101_0101;
+    // SAFETY: every byte is 0 or 1, a valid bool
+    *f = unsafe { std::mem::transmute::<[u8; 8], [bool; 8]>(x.to_le_bytes()) };
+}
+
 /// One batch of `W` touching pairs (entries `g..g + W` of a [`Touching`]).
 struct Batch<'a, const W: usize> {
     /// Lanes to store (the others are padding).
@@ -178,29 +197,60 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
             let r2 = branch.length_squared();
             let sum = ra + rb;
             let touch = r2.nge(sum * sum).bits();
-            let (bx, by, bz, r2) = (
-                branch.x.to_array(),
-                branch.y.to_array(),
-                branch.z.to_array(),
-                r2.to_array(),
-            );
-            for l in 0..W {
-                let t = (touch >> l) & 1 != 0;
-                let q = j + l;
-                let was = touching[q];
-                if std::hint::black_box(was as u8 & !t as u8) != 0 {
-                    springs.zero(q);
-                    out.zero(q);
+            if F::COMPRESS && W == 8 {
+                // the touching flags of the 8 slots as bits and back (each
+                // bool is one byte, 0 or 1)
+                let t8: &mut [bool; 8] = (&mut touching[j..j + 8]).try_into().unwrap();
+                let was = flag_bits(t8);
+                // one rarely taken branch: a pair that just separated
+                let sep = was & !touch;
+                if sep != 0 {
+                    for l in 0..W {
+                        if (sep >> l) & 1 != 0 {
+                            springs.zero(j + l);
+                            out.zero(j + l);
+                        }
+                    }
                 }
-                touching[q] = t;
-                buf.slot[cnt] = q;
-                buf.a[cnt] = ia[l];
-                buf.b[cnt] = ib[l];
-                buf.bx[cnt] = bx[l];
-                buf.by[cnt] = by[l];
-                buf.bz[cnt] = bz[l];
-                buf.r2[cnt] = r2[l];
-                cnt += t as usize;
+                set_flags(t8, touch);
+                let slot: [usize; W] = std::array::from_fn(|l| j + l);
+                // SAFETY: cnt <= j - lo, and j + W <= hi <= lo + SUB, so
+                // cnt + W <= SUB < BUF
+                unsafe {
+                    F::compact_index(&slot, touch, buf.slot.as_mut_ptr().add(cnt));
+                    F::compact_index(&ia, touch, buf.a.as_mut_ptr().add(cnt));
+                    F::compact_index(&ib, touch, buf.b.as_mut_ptr().add(cnt));
+                    branch.x.compact(touch, buf.bx.as_mut_ptr().add(cnt));
+                    branch.y.compact(touch, buf.by.as_mut_ptr().add(cnt));
+                    branch.z.compact(touch, buf.bz.as_mut_ptr().add(cnt));
+                    r2.compact(touch, buf.r2.as_mut_ptr().add(cnt));
+                }
+                cnt += touch.count_ones() as usize;
+            } else {
+                let (bx, by, bz, r2) = (
+                    branch.x.to_array(),
+                    branch.y.to_array(),
+                    branch.z.to_array(),
+                    r2.to_array(),
+                );
+                for l in 0..W {
+                    let t = (touch >> l) & 1 != 0;
+                    let q = j + l;
+                    let was = touching[q];
+                    if std::hint::black_box(was as u8 & !t as u8) != 0 {
+                        springs.zero(q);
+                        out.zero(q);
+                    }
+                    touching[q] = t;
+                    buf.slot[cnt] = q;
+                    buf.a[cnt] = ia[l];
+                    buf.b[cnt] = ib[l];
+                    buf.bx[cnt] = bx[l];
+                    buf.by[cnt] = by[l];
+                    buf.bz[cnt] = bz[l];
+                    buf.r2[cnt] = r2[l];
+                    cnt += t as usize;
+                }
             }
             j += W;
         }
@@ -412,5 +462,22 @@ unsafe fn store_springs<F: Lanes<W>, const W: usize>(
         let p = v.as_mut_ptr();
         // SAFETY: the caller's promise
         unsafe { F::store3(x, slot.map(|k| p.add(k) as *mut f64), n) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{flag_bits, set_flags};
+
+    /// Every pattern of 8 flags goes to bits and back unchanged.
+    #[test]
+    fn flags_to_bits_and_back() {
+        for bits in 0u32..256 {
+            let f: [bool; 8] = std::array::from_fn(|l| (bits >> l) & 1 != 0);
+            assert_eq!(flag_bits(&f), bits, "{f:?}");
+            let mut g = [!f[0]; 8];
+            set_flags(&mut g, bits);
+            assert_eq!(g, f, "{bits:#x}");
+        }
     }
 }
