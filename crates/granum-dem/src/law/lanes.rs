@@ -99,6 +99,21 @@ pub trait Lanes<const W: usize>: Lane {
         }
     }
 
+    /// The particle indices of `W` candidate pairs (P's, I's) and whether
+    /// all of them are below `n`.
+    ///
+    /// # Safety
+    /// `pairs` must point to `W` readable pairs.
+    #[inline(always)]
+    unsafe fn pair_indices(pairs: *const [u32; 2], n: usize) -> ([usize; W], [usize; W], bool) {
+        // SAFETY: the caller's promise
+        let p = unsafe { std::slice::from_raw_parts(pairs, W) };
+        let a: [usize; W] = std::array::from_fn(|l| p[l][0] as usize);
+        let b: [usize; W] = std::array::from_fn(|l| p[l][1] as usize);
+        let ok = a.iter().chain(&b).all(|&k| k < n);
+        (a, b, ok)
+    }
+
     /// [`Lanes::compact`] for `W` indices.
     ///
     /// # Safety
@@ -448,6 +463,25 @@ mod avx512 {
         unsafe fn compact(self, mask: u32, dst: *mut f64) {
             // SAFETY: the caller's promise (W writable f64)
             unsafe { _mm512_storeu_pd(dst, _mm512_maskz_compress_pd(mask as __mmask8, self.0)) }
+        }
+
+        // one load of the 8 pairs (a pair is one 64-bit lane: P's index in
+        // the low half, I's in the high half) and one unsigned compare of
+        // the 16 indices
+        #[inline(always)]
+        unsafe fn pair_indices(pairs: *const [u32; 2], n: usize) -> ([usize; W], [usize; W], bool) {
+            let (mut a, mut b) = ([0usize; W], [0usize; W]);
+            // SAFETY: the caller's promise (8 readable pairs, 64 bytes);
+            // usize is 64 bits on x86_64
+            let bad = unsafe {
+                let v = _mm512_loadu_si512(pairs as *const _);
+                let low = _mm512_and_si512(v, _mm512_set1_epi64(0xffff_ffff));
+                _mm512_storeu_si512(a.as_mut_ptr() as *mut _, low);
+                _mm512_storeu_si512(b.as_mut_ptr() as *mut _, _mm512_srli_epi64::<32>(v));
+                let lim = n.min(u32::MAX as usize) as u32;
+                _mm512_cmpge_epu32_mask(v, _mm512_set1_epi32(lim as i32))
+            };
+            (a, b, n > u32::MAX as usize || bad == 0)
         }
 
         #[inline(always)]

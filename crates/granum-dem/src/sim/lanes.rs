@@ -165,9 +165,9 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
         // W pairs at a time: the same operations as `MinImage::apply`,
         // `length_squared` and the test below, per lane
         while j + W <= hi {
-            let ia: [usize; W] = std::array::from_fn(|l| pairs[j + l][0] as usize);
-            let ib: [usize; W] = std::array::from_fn(|l| pairs[j + l][1] as usize);
-            assert!(ia.iter().chain(&ib).all(|&k| k < np));
+            // SAFETY: j + W <= hi <= pairs.len()
+            let (ia, ib, ok) = unsafe { F::pair_indices(pairs.as_ptr().add(j), np) };
+            assert!(ok, "a candidate pair names a particle beyond the arrays");
             // SAFETY: indices checked against `pos`, which `radius` matches
             let (xa, xb, ra, rb) = unsafe {
                 let p3 = |k: usize| inp.pos.as_ptr().add(k) as *const f64;
