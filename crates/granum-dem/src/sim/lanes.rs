@@ -34,6 +34,8 @@ struct Touching {
     by: [f64; BUF],
     bz: [f64; BUF],
     r2: [f64; BUF],
+    ra: [f64; BUF],
+    rb: [f64; BUF],
 }
 
 /// The 8 flags as bits (bit l: `f[l]`): a bool is one byte, 0 or 1, and
@@ -66,6 +68,8 @@ struct Batch<'a, const W: usize> {
     by: &'a [f64; W],
     bz: &'a [f64; W],
     r2: &'a [f64; W],
+    ra: &'a [f64; W],
+    rb: &'a [f64; W],
 }
 
 /// [`lanes_range`] compiled with AVX2.
@@ -154,6 +158,8 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
         by: [0.0; BUF],
         bz: [0.0; BUF],
         r2: [0.0; BUF],
+        ra: [0.0; BUF],
+        rb: [0.0; BUF],
     };
     let mut lo = 0;
     while lo < pairs.len() {
@@ -224,14 +230,18 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                     branch.y.compact(touch, buf.by.as_mut_ptr().add(cnt));
                     branch.z.compact(touch, buf.bz.as_mut_ptr().add(cnt));
                     r2.compact(touch, buf.r2.as_mut_ptr().add(cnt));
+                    ra.compact(touch, buf.ra.as_mut_ptr().add(cnt));
+                    rb.compact(touch, buf.rb.as_mut_ptr().add(cnt));
                 }
                 cnt += touch.count_ones() as usize;
             } else {
-                let (bx, by, bz, r2) = (
+                let (bx, by, bz, r2, ra, rb) = (
                     branch.x.to_array(),
                     branch.y.to_array(),
                     branch.z.to_array(),
                     r2.to_array(),
+                    ra.to_array(),
+                    rb.to_array(),
                 );
                 for l in 0..W {
                     let t = (touch >> l) & 1 != 0;
@@ -249,6 +259,8 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                     buf.by[cnt] = by[l];
                     buf.bz[cnt] = bz[l];
                     buf.r2[cnt] = r2[l];
+                    buf.ra[cnt] = ra[l];
+                    buf.rb[cnt] = rb[l];
                     cnt += t as usize;
                 }
             }
@@ -278,6 +290,8 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
             buf.by[cnt] = branch.y;
             buf.bz[cnt] = branch.z;
             buf.r2[cnt] = r2;
+            buf.ra[cnt] = inp.radius[a];
+            buf.rb[cnt] = inp.radius[b];
             cnt += touch as usize;
         }
         // pad the last batch with copies of its first lane (evaluated, never stored)
@@ -291,6 +305,8 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                 buf.by[l] = buf.by[full];
                 buf.bz[l] = buf.bz[full];
                 buf.r2[l] = buf.r2[full];
+                buf.ra[l] = buf.ra[full];
+                buf.rb[l] = buf.rb[full];
             }
         }
         // pass 2: the law, W touching pairs at a time
@@ -311,6 +327,8 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                 by: wf(&buf.by),
                 bz: wf(&buf.bz),
                 r2: wf(&buf.r2),
+                ra: wf(&buf.ra),
+                rb: wf(&buf.rb),
             };
             // SAFETY: see the assertions above
             flag |= unsafe { lanes_batch::<F, W>(inp, par, &bt, springs, out, couple) };
@@ -351,15 +369,9 @@ unsafe fn lanes_batch<F: Lanes<W>, const W: usize>(
         // SAFETY: the caller's promise
         unsafe { F::load3(std::array::from_fn(|l| f64s(v.get_unchecked(idx[l])))) }
     }
-    /// # Safety
-    /// Every `idx[l]` below `v.len()`.
-    #[inline(always)]
-    unsafe fn load1<F: Lanes<W>, const W: usize>(v: &[f64], idx: &[usize; W]) -> F {
-        // SAFETY: the caller's promise
-        F::from_array(std::array::from_fn(|l| unsafe { *v.get_unchecked(idx[l]) }))
-    }
-    let ra: F = load1(inp.radius, bt.a);
-    let rb: F = load1(inp.radius, bt.b);
+    // the radii as the distance pass loaded them
+    let ra = F::from_array(*bt.ra);
+    let rb = F::from_array(*bt.rb);
     let branch = V {
         x: F::from_array(*bt.bx),
         y: F::from_array(*bt.by),
