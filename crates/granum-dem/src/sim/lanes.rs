@@ -149,6 +149,7 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
     assert!(par.mu_r == 0.0 || springs.rolling.len() == m);
     assert!(par.mu_t == 0.0 || springs.torsion.len() == m);
     let (img_len, img_half) = inp.img.parts();
+    let open = [img_half.x, img_half.y, img_half.z].map(|h| h == f64::INFINITY);
     let mut flag = false;
     let mut buf = Touching {
         slot: [0; BUF],
@@ -195,10 +196,24 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                 let down = d.lt(-half);
                 up.select(d - len, down.select(d + len, d))
             }
+            // on an open axis (half period infinite) the wrap returns d as
+            // it is, NaN included, so it is skipped
             let branch = V {
-                x: wrap(d.x, img_len.x, img_half.x),
-                y: wrap(d.y, img_len.y, img_half.y),
-                z: wrap(d.z, img_len.z, img_half.z),
+                x: if open[0] {
+                    d.x
+                } else {
+                    wrap(d.x, img_len.x, img_half.x)
+                },
+                y: if open[1] {
+                    d.y
+                } else {
+                    wrap(d.y, img_len.y, img_half.y)
+                },
+                z: if open[2] {
+                    d.z
+                } else {
+                    wrap(d.z, img_len.z, img_half.z)
+                },
             };
             let r2 = branch.length_squared();
             let sum = ra + rb;
