@@ -59,9 +59,12 @@ impl Simulation {
             step: self.step_count(),
             ..Default::default()
         };
-        let mut order: Vec<usize> = (0..p.len()).filter(|&k| p.kind[k] == Kind::Free).collect();
-        order.sort_unstable_by_key(|&k| p.id[k]);
-        for &k in &order {
+        let order = self.order_by_id();
+        let free = order
+            .iter()
+            .map(|&k| k as usize)
+            .filter(|&k| p.kind[k] == Kind::Free);
+        for k in free {
             d.e_kin_trans += 0.5 * p.mass[k] * p.vel[k].length_squared();
             d.e_kin_rot += 0.5 * p.inertia(k) * p.omega[k].length_squared();
         }

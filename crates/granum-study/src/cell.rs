@@ -558,9 +558,8 @@ impl CellRun {
         let mut n_fixed = 0usize;
         let mut tops: Vec<f64> = Vec::new();
         // sums in id order: identical after a resume (storage order changes)
-        let mut order: Vec<usize> = (0..p.len()).collect();
-        order.sort_unstable_by_key(|&k| p.id[k]);
-        for k in order {
+        for k in self.sim.order_by_id() {
+            let k = k as usize;
             match p.kind[k] {
                 Kind::Fixed => {
                     n_fixed += 1;
@@ -642,9 +641,9 @@ pub fn bed_height(tops: &mut [f64]) -> f64 {
     if tops.is_empty() {
         return 0.0;
     }
-    tops.sort_by(|a, b| a.total_cmp(b));
+    // the k-th in the total order, as a full sort would put it (linear time)
     let k = ((tops.len() as f64 - 1.0) * 0.95).round() as usize;
-    tops[k]
+    *tops.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1
 }
 
 fn sorted_by_id(p: &Particles) -> Vec<usize> {

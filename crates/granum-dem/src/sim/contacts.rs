@@ -43,8 +43,15 @@ pub struct ContactView {
 }
 
 impl Simulation {
-    /// Particle indices in the order of their ids (repeated ids, possible in a
-    /// hand-built set, in index order).
+    /// Particle indices in the order of their ids (repeated ids, possible in
+    /// a hand-built set, in index order): the order in which sums over
+    /// particles give the same bits however the particles are stored. A
+    /// counting sort (a comparison sort where the ids are sparse).
+    pub fn order_by_id(&self) -> Vec<u32> {
+        self.by_id()
+    }
+
+    /// [`Self::order_by_id`].
     pub(super) fn by_id(&self) -> Vec<u32> {
         let ids = &self.particles.id;
         let n = ids.len();
