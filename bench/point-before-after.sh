@@ -18,7 +18,11 @@
 # For every run it prints the pour time (walls and fill, until stage_fill.bin
 # is written), the whole time, and the full point projected from them:
 # pour + shear x (4000 / SHEAR_TIME). The first SHEAR_TIME of shear is not
-# steady shear, but it is the same for both binaries.
+# steady shear, but it is the same for both binaries. ROUNDS=N (default 1)
+# repeats the old pair and the new two-thread point N - 1 more times,
+# alternating their order, and prints the ratio of each round; at the end,
+# the state digests of all runs (all equal when the binaries agree bit for
+# bit).
 set -euo pipefail
 old=${1:-9a4853f}
 shear=${2:-200}
@@ -76,33 +80,64 @@ run() {
     python3 -c "print(f'{$tp - $t0:.1f} {$t1 - $t0:.1f}')"
 }
 
+# report LABEL POUR TOTAL FILE: prints the line; writes the projected full
+# point (pour + shear x 4000 / SHEAR_TIME, seconds) to FILE
 report() {
-    python3 - "$1" "$2" "$3" "$shear" <<'EOF'
+    python3 - "$1" "$2" "$3" "$shear" "$4" <<'EOF'
 import sys
 label, pour, total, shear = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
 full = pour + (total - pour) * 4000.0 / shear
 print(f"{label:<34} pour {pour:7.1f} s  whole {total:7.1f} s  full point (projected) {full / 60:6.1f} min")
+open(sys.argv[5], "w").write(f"{full}\n")
 EOF
 }
 
-echo "old $old vs new $(git -C "$root" rev-parse --short HEAD), mu $mu, shear to t = $shear"
-for layout in old-pair new-pair new-2threads; do
-    case $layout in
+# layout NAME ROUND: runs one layout and prints its lines; leaves the
+# projected full point (seconds; a pair's mean) in $work/NAME-ROUND.full
+layout() {
+    local name=$1 tag="$1-$2" bin=$old_bin
+    case $name in
     old-pair | new-pair)
-        bin=$old_bin
-        [ "$layout" = new-pair ] && bin=$new_bin
-        run "$bin" "$work/$layout-a" 1 > "$work/$layout-a.t" &
-        run "$bin" "$work/$layout-b" 1 > "$work/$layout-b.t" &
+        [ "$name" = new-pair ] && bin=$new_bin
+        run "$bin" "$work/$tag-a" 1 > "$work/$tag-a.t" &
+        run "$bin" "$work/$tag-b" 1 > "$work/$tag-b.t" &
         wait
-        [ -s "$work/$layout-a.t" ] && [ -s "$work/$layout-b.t" ] || exit 1
-        read -r pa ta < "$work/$layout-a.t"
-        read -r pb tb < "$work/$layout-b.t"
-        report "$layout (1 thread each), point a" "$pa" "$ta"
-        report "$layout (1 thread each), point b" "$pb" "$tb"
+        [ -s "$work/$tag-a.t" ] && [ -s "$work/$tag-b.t" ] || exit 1
+        local pa ta pb tb
+        read -r pa ta < "$work/$tag-a.t"
+        read -r pb tb < "$work/$tag-b.t"
+        report "$name (1 thread each), point a" "$pa" "$ta" "$work/$tag-a.full"
+        report "$name (1 thread each), point b" "$pb" "$tb" "$work/$tag-b.full"
+        python3 -c "print(($(cat "$work/$tag-a.full") + $(cat "$work/$tag-b.full")) / 2)" \
+            > "$work/$tag.full"
         ;;
     new-2threads)
-        read -r p t < <(run "$new_bin" "$work/$layout" 2)
-        report "new, one point on 2 threads" "$p" "$t"
+        local p t
+        read -r p t < <(run "$new_bin" "$work/$tag" 2)
+        report "new, one point on 2 threads" "$p" "$t" "$work/$tag.full"
         ;;
     esac
+}
+
+# ROUNDS=N repeats the comparison: round 1 runs the three layouts, each
+# later round the old pair and the new point on two threads (in alternating
+# order), so that every ratio compares runs made minutes apart on a host
+# whose speed drifts.
+rounds=${ROUNDS:-1}
+echo "old $old vs new $(git -C "$root" rev-parse --short HEAD), mu $mu, shear to t = $shear"
+for r in $(seq "$rounds"); do
+    echo "round $r of $rounds, $(date -u +%H:%M) UTC"
+    if [ "$r" = 1 ]; then
+        order="old-pair new-pair new-2threads"
+    elif [ $((r % 2)) = 0 ]; then
+        order="new-2threads old-pair"
+    else
+        order="old-pair new-2threads"
+    fi
+    for name in $order; do
+        layout "$name" "$r"
+    done
+    python3 -c "o, n = $(cat "$work/old-pair-$r.full"), $(cat "$work/new-2threads-$r.full"); print(f'round $r: old pair {o / 60:.1f} min per point, new on 2 threads {n / 60:.1f} min, x{o / n:.2f}')"
 done
+echo "state digests (one line: every run ended in the same state):"
+grep -rho '"state_digest": *"[0-9a-f]*"' "$work" | sort | uniq -c
