@@ -7,7 +7,11 @@
 //! - a cloud falling as a body onto a fixed bed, through the impact, gives
 //!   the same bits with a narrow skin (frequent rebuilds decided by the
 //!   shifted test) as with a wide one (a list that is complete anyway), so
-//!   the shifted test never keeps a list that misses a pair.
+//!   the shifted test never keeps a list that misses a pair;
+//! - a cloud falling as a body onto a flat floor lands on it (the gather
+//!   skips the walls of a particle only while it is farther from them than
+//!   any particle has moved since the list build, and the shifted test lets
+//!   them move far), with the same bits for both skins.
 
 use granum_dem::*;
 use granum_rng::SplitMix64;
@@ -20,6 +24,11 @@ const R_MAX: f64 = 0.555070;
 /// A lattice cloud of `layers` layers at height `z0` falling at `v` (with
 /// gravity); with `bed`, a fixed layer at z = 0 below it.
 fn cloud(skin: f64, bed: bool, z0: f64, layers: usize) -> Simulation {
+    cloud_with(skin, bed, z0, layers, vec![])
+}
+
+/// [`cloud`] with flat walls.
+fn cloud_with(skin: f64, bed: bool, z0: f64, layers: usize, walls: Vec<FlatWall>) -> Simulation {
     let l = N_SIDE as f64 * SPACING;
     let mut rng = SplitMix64::new(11);
     let mut p = Particles::new();
@@ -60,7 +69,7 @@ fn cloud(skin: f64, bed: bool, z0: f64, layers: usize) -> Simulation {
     let mut cfg = SimConfig::new(tc / 10.0, domain);
     cfg.gravity = DVec3::new(0.0, 0.0, -1.0);
     cfg.skin = skin;
-    Simulation::new(cfg, p, SpeciesTable::uniform(1, params), vec![]).expect("valid set-up")
+    Simulation::new(cfg, p, SpeciesTable::uniform(1, params), walls).expect("valid set-up")
 }
 
 #[test]
@@ -113,6 +122,73 @@ fn the_shifted_test_never_keeps_an_incomplete_list() {
                     p.id[k],
                     [x.x, x.y, x.z, u.x, u.y, u.z, w.x, w.y, w.z].map(f64::to_bits),
                 )
+            })
+            .collect();
+        v.sort_by_key(|e| e.0);
+        v
+    };
+    assert!(bits(&narrow) == bits(&wide), "skins 0.05 and 1.5 differ");
+}
+
+#[test]
+fn a_cloud_falling_as_a_body_lands_on_a_flat_floor() {
+    let steps = 4000;
+    let run = |skin: f64| {
+        let floor = FlatWall::new(DVec3::ZERO, -DVec3::Z, 0);
+        let mut s = cloud_with(skin, false, 3.0, 4, vec![floor]);
+        // heights by particle id (ids are 0..n)
+        let height_by_id = |s: &Simulation| {
+            let p = s.particles();
+            let mut z = vec![0.0; p.len()];
+            for k in 0..p.len() {
+                z[p.id[k] as usize] = p.pos[k].z;
+            }
+            z
+        };
+        let z0 = height_by_id(&s);
+        s.run(steps).expect("the cloud lands");
+        let z1 = height_by_id(&s);
+        let fell = z0
+            .iter()
+            .zip(&z1)
+            .map(|(a, b)| a - b)
+            .fold(f64::INFINITY, f64::min);
+        (s, fell)
+    };
+    let (narrow, fell_n) = run(0.05);
+    let (wide, fell_w) = run(1.5);
+    let mut on_floor = 0;
+    narrow.for_each_contact(|c| on_floor += matches!(c.partner, ContactPartner::Wall(_)) as usize);
+    println!(
+        "narrow skin: {} builds, wide: {}; every sphere fell at least {fell_n:.2} / {fell_w:.2}; \
+         {on_floor} on the floor at the end",
+        narrow.neighbor_builds(),
+        wide.neighbor_builds(),
+    );
+    // every sphere fell many skins (as a body, with its list kept: see the
+    // first test), and the bed's lists were rebuilt at different times
+    assert!(fell_n > 1.0 && fell_w > 1.0);
+    assert!(narrow.neighbor_builds() > 5 * wide.neighbor_builds());
+    // the bottom layer rests on the floor: none went through it
+    assert!(
+        on_floor >= N_SIDE * N_SIDE / 2,
+        "{on_floor} spheres on the floor"
+    );
+    let p = narrow.particles();
+    for k in 0..p.len() {
+        assert!(
+            p.pos[k].z > 0.5 * p.radius[k],
+            "particle id {} at z = {} sank into the floor",
+            p.id[k],
+            p.pos[k].z
+        );
+    }
+    let bits = |s: &Simulation| {
+        let p = s.particles();
+        let mut v: Vec<(u32, [u64; 6])> = (0..p.len())
+            .map(|k| {
+                let (x, u) = (p.pos[k], p.vel[k]);
+                (p.id[k], [x.x, x.y, x.z, u.x, u.y, u.z].map(f64::to_bits))
             })
             .collect();
         v.sort_by_key(|e| e.0);

@@ -130,6 +130,10 @@ impl Simulation {
         let nw = walls.len();
         let n = pos.len();
         let (gath, g_start) = (&self.gath, &self.g_start);
+        // the largest displacement since the build, with a margin for the
+        // rounding of the distances (walls are at rest)
+        let wall_gap = &self.wall_gap;
+        let reach = self.max_disp * (1.0 + 1e-9) + 1e-9;
         let sf = Shared::new(force);
         let st = Shared::new(torque);
         let sv = Shared::new(vel);
@@ -166,6 +170,8 @@ impl Simulation {
                 walls,
                 gath,
                 g_start,
+                wall_gap,
+                reach,
                 gravity,
                 dt,
                 lim_min,
@@ -201,6 +207,10 @@ struct GatherInputs<'a> {
     walls: &'a [FlatWall],
     gath: &'a [SideOut],
     g_start: &'a [u32],
+    /// See [`Simulation::wall_gap`]; a particle whose gap exceeds `reach`
+    /// cannot touch a wall.
+    wall_gap: &'a [f64],
+    reach: f64,
     gravity: DVec3,
     dt: f64,
     lim_min: f64,
@@ -245,6 +255,7 @@ fn gather_range<const KICK: bool>(
     );
     let (inv_mass, inv_inertia) = (&g.inv_mass[lo..lo + m], &g.inv_inertia[lo..lo + m]);
     let (spc, kind) = (&g.spc[lo..lo + m], &g.kind[lo..lo + m]);
+    let wall_gap = &g.wall_gap[lo..lo + m];
     // the terms in gather order, read in sequence: where j is I (sorted by
     // the id of P), then where j is P (sorted by the id of I); pairs that do
     // not touch add +0.0, which changes no bit
@@ -259,32 +270,39 @@ fn gather_range<const KICK: bool>(
             tk += o.t;
         }
         let free = kind[j] == Kind::Free;
+        // a particle that was farther from every wall at the list build than
+        // any particle has moved since, and touches none, cannot touch one:
+        // each test below would find no contact
+        // (a NaN gap counts as near)
+        let far = wall_gap[j] > g.reach && !wt[j * nw..(j + 1) * nw].contains(&true);
         if free {
-            for (w, wall) in g.walls.iter().enumerate() {
-                let k = j * nw + w;
-                // what `wall_kernel` would find without touching the slot:
-                // no contact now and none to end
-                if !wt[k] && wall.distance(pos[j]) >= radius[j] {
-                    continue;
-                }
-                // SAFETY: rows of distinct particles are distinct, and each
-                // chunk has its own particles
-                let ws = unsafe { ws.slots.at(ws.row[j] as usize * nw + w) };
-                wall_kernel(
-                    wall,
-                    g.species.get(spc[j], wall.species),
-                    pos[j],
-                    vel[j],
-                    omega[j],
-                    radius[j],
-                    g.dt,
-                    ws,
-                );
-                wt[k] = ws.touching;
-                if ws.touching {
-                    fk += ws.f;
-                    tk += ws.tau;
-                    flag |= ws.delta / radius[j] > g.lim_min;
+            if !far {
+                for (w, wall) in g.walls.iter().enumerate() {
+                    let k = j * nw + w;
+                    // what `wall_kernel` would find without touching the slot:
+                    // no contact now and none to end
+                    if !wt[k] && wall.distance(pos[j]) >= radius[j] {
+                        continue;
+                    }
+                    // SAFETY: rows of distinct particles are distinct, and each
+                    // chunk has its own particles
+                    let ws = unsafe { ws.slots.at(ws.row[j] as usize * nw + w) };
+                    wall_kernel(
+                        wall,
+                        g.species.get(spc[j], wall.species),
+                        pos[j],
+                        vel[j],
+                        omega[j],
+                        radius[j],
+                        g.dt,
+                        ws,
+                    );
+                    wt[k] = ws.touching;
+                    if ws.touching {
+                        fk += ws.f;
+                        tk += ws.tau;
+                        flag |= ws.delta / radius[j] > g.lim_min;
+                    }
                 }
             }
             fk += mass[j] * g.gravity;

@@ -70,6 +70,11 @@ impl Simulation {
             Top2::default(),
             Top2::merge,
         );
+        self.max_disp = if top.nan {
+            f64::INFINITY
+        } else {
+            top.d1.sqrt()
+        };
         if stale {
             return true;
         }
@@ -132,6 +137,8 @@ impl Simulation {
 struct Top2 {
     d1: f64,
     d2: f64,
+    /// Some squared displacement was NaN (it is in neither d1 nor d2).
+    nan: bool,
 }
 
 impl Top2 {
@@ -150,6 +157,7 @@ impl Top2 {
     fn merge(mut self, o: Top2) -> Top2 {
         self.push(o.d1);
         self.push(o.d2);
+        self.nan |= o.nan;
         self
     }
 
@@ -216,17 +224,26 @@ fn kick_drift_range(
     // the largest squared displacement, in a loop the compiler vectorizes
     // (the select is `maxpd`, exact in any order)
     let mut top = 0.0f64;
+    let mut nan = false;
     for j in 0..m {
         let d = disp2(j);
         top = if d > top { d } else { top };
+        nan |= d.is_nan();
     }
     if top <= g.lim {
         // no particle of the chunk moved half the skin: if another chunk's
         // did, the largest displacement is there, and the second largest
         // is there or this chunk's largest
-        return Top2 { d1: top, d2: 0.0 };
+        return Top2 {
+            d1: top,
+            d2: 0.0,
+            nan,
+        };
     }
-    let mut t = Top2::default();
+    let mut t = Top2 {
+        nan,
+        ..Top2::default()
+    };
     for j in 0..m {
         t.push(disp2(j));
     }

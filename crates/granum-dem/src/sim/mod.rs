@@ -172,6 +172,8 @@ impl Simulation {
             wall_row: (0..n as u32).collect(),
             wall_touching: vec![false; n * nw],
             pairs: Vec::new(),
+            wall_gap: Vec::new(),
+            max_disp: 0.0,
             p_start: Vec::new(),
             g_start: Vec::new(),
             place: Vec::new(),
@@ -358,6 +360,7 @@ impl Simulation {
             + b(&self.wall_slots)
             + b(&self.wall_row)
             + b(&self.wall_touching)
+            + b(&self.wall_gap)
             + b(&self.p_start)
             + b(&self.g_start)
             + b(&self.place)

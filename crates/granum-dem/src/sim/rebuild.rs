@@ -7,6 +7,7 @@ use super::kernel::SideOut;
 use super::parallel::{chunk_len, chunks, Shared, PAIR_CHUNK, PARTICLE_CHUNK};
 use super::store::Simulation;
 use crate::neighbor::NeighborList;
+use crate::particles::Kind;
 use glam::DVec3;
 
 impl Simulation {
@@ -245,6 +246,39 @@ impl Simulation {
         }
         self.p_start = p_start;
         self.g_start = g_start;
+        self.set_wall_gaps();
+    }
+
+    /// Each particle's smallest gap to a flat wall now (`wall_gap`), and no
+    /// displacement since (`max_disp`).
+    fn set_wall_gaps(&mut self) {
+        let p = &self.particles;
+        let per = self.cfg.domain.periodic;
+        // a wall whose distance changes when a particle wraps around a
+        // periodic axis gives no bound
+        let bounded = self.walls.iter().all(|w| {
+            let n = w.outward_normal.to_array();
+            (0..3).all(|k| !per[k] || n[k] == 0.0)
+        });
+        let walls = &self.walls;
+        self.wall_gap.clear();
+        self.wall_gap.extend((0..p.len()).map(|k| {
+            if walls.is_empty() || p.kind[k] != Kind::Free {
+                f64::INFINITY
+            } else if !bounded {
+                f64::NEG_INFINITY
+            } else {
+                // NaN (a NaN position) stays NaN: no bound
+                walls
+                    .iter()
+                    .map(|w| w.distance(p.pos[k]) - p.radius[k])
+                    .fold(
+                        f64::INFINITY,
+                        |g, s| if s.is_nan() || s < g { s } else { g },
+                    )
+            }
+        }));
+        self.max_disp = 0.0;
     }
 }
 

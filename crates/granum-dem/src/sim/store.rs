@@ -61,6 +61,15 @@ pub struct Simulation {
     /// step. Set again from the slots whenever they change outside the
     /// gather.
     pub(super) wall_touching: Vec<bool>,
+    /// Per particle, its smallest gap s − R to a flat wall at the last list
+    /// build (+∞ for fixed particles, or where a wall's normal has a
+    /// component along a periodic axis): while the largest displacement since
+    /// the build is below it, and no wall slot of the particle is touching,
+    /// the gather skips its walls (none can be touched).
+    pub(super) wall_gap: Vec<f64>,
+    /// The largest displacement since the last list build, found by the last
+    /// opening drift (+∞ when a displacement was NaN; 0 right after a build).
+    pub(super) max_disp: f64,
     /// The slots where particle k is P: `p_start[k]..p_start[k + 1]`
     /// (sorted by the id of I).
     pub(super) p_start: Vec<u32>,
