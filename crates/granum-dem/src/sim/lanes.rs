@@ -57,6 +57,23 @@ fn set_flags(f: &mut [bool; 8], bits: u32) {
     *f = unsafe { std::mem::transmute::<[u8; 8], [bool; 8]>(x.to_le_bytes()) };
 }
 
+impl Touching {
+    /// Writes entry `c`: the slot and its two particles, then the branch
+    /// vector (x, y, z), its squared length and the two radii.
+    #[inline(always)]
+    fn put(&mut self, c: usize, [slot, a, b]: [usize; 3], [bx, by, bz, r2, ra, rb]: [f64; 6]) {
+        self.slot[c] = slot;
+        self.a[c] = a;
+        self.b[c] = b;
+        self.bx[c] = bx;
+        self.by[c] = by;
+        self.bz[c] = bz;
+        self.r2[c] = r2;
+        self.ra[c] = ra;
+        self.rb[c] = rb;
+    }
+}
+
 /// One batch of `W` touching pairs (entries `g..g + W` of a [`Touching`]).
 struct Batch<'a, const W: usize> {
     /// Lanes to store (the others are padding).
@@ -267,15 +284,8 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                         out.zero(q);
                     }
                     touching[q] = t;
-                    buf.slot[cnt] = q;
-                    buf.a[cnt] = ia[l];
-                    buf.b[cnt] = ib[l];
-                    buf.bx[cnt] = bx[l];
-                    buf.by[cnt] = by[l];
-                    buf.bz[cnt] = bz[l];
-                    buf.r2[cnt] = r2[l];
-                    buf.ra[cnt] = ra[l];
-                    buf.rb[cnt] = rb[l];
+                    let e = [bx[l], by[l], bz[l], r2[l], ra[l], rb[l]];
+                    buf.put(cnt, [q, ia[l], ib[l]], e);
                     cnt += t as usize;
                 }
             }
@@ -298,15 +308,8 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                 out.zero(j);
             }
             touching[j] = touch;
-            buf.slot[cnt] = j;
-            buf.a[cnt] = a;
-            buf.b[cnt] = b;
-            buf.bx[cnt] = branch.x;
-            buf.by[cnt] = branch.y;
-            buf.bz[cnt] = branch.z;
-            buf.r2[cnt] = r2;
-            buf.ra[cnt] = inp.radius[a];
-            buf.rb[cnt] = inp.radius[b];
+            let (ra, rb) = (inp.radius[a], inp.radius[b]);
+            buf.put(cnt, [j, a, b], [branch.x, branch.y, branch.z, r2, ra, rb]);
             cnt += touch as usize;
         }
         // pad the last batch with copies of its first lane (evaluated, never stored)
