@@ -35,7 +35,7 @@ impl Simulation {
             }
         };
         let img = cfg.domain.image();
-        let order = self.by_id();
+        let order = self.order_by_id();
         for k in self.slots_in(&order) {
             if self.touching[k] {
                 let [a, b] = self.pairs[k];

@@ -48,11 +48,6 @@ impl Simulation {
     /// particles give the same bits however the particles are stored. A
     /// counting sort (a comparison sort where the ids are sparse).
     pub fn order_by_id(&self) -> Vec<u32> {
-        self.by_id()
-    }
-
-    /// [`Self::order_by_id`].
-    pub(super) fn by_id(&self) -> Vec<u32> {
         let ids = &self.particles.id;
         let n = ids.len();
         let max = ids.iter().copied().max().unwrap_or(0) as usize;
@@ -78,7 +73,7 @@ impl Simulation {
     }
 
     /// The slots of the listed pairs whose P is in `order`, run by run
-    /// (with `order` from [`Self::by_id`]: by the id of P and then of I, an
+    /// (with `order` from [`Self::order_by_id`]: by the id of P and then of I, an
     /// order that depends neither on how the particles are stored nor on how
     /// the list was built).
     pub(super) fn slots_in<'a>(&'a self, order: &'a [u32]) -> impl Iterator<Item = usize> + 'a {
@@ -98,7 +93,7 @@ impl Simulation {
     pub fn for_each_contact(&self, mut f: impl FnMut(ContactView)) {
         let p = &self.particles;
         let img = self.cfg.domain.image();
-        let order = self.by_id();
+        let order = self.order_by_id();
         for k in self.slots_in(&order) {
             if !self.touching[k] {
                 continue;

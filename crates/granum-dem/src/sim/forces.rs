@@ -270,12 +270,12 @@ fn gather_range<const KICK: bool>(
             tk += o.t;
         }
         let free = kind[j] == Kind::Free;
-        // a particle that was farther from every wall at the list build than
-        // any particle has moved since, and touches none, cannot touch one:
-        // each test below would find no contact
-        // (a NaN gap counts as near)
-        let far = wall_gap[j] > g.reach && !wt[j * nw..(j + 1) * nw].contains(&true);
         if free {
+            // a particle that was farther from every wall at the list build
+            // than any particle has moved since, and touches none, cannot
+            // touch one: each test below would find no contact (a NaN gap
+            // counts as near)
+            let far = wall_gap[j] > g.reach && !wt[j * nw..(j + 1) * nw].contains(&true);
             if !far {
                 for (w, wall) in g.walls.iter().enumerate() {
                     let k = j * nw + w;

@@ -72,6 +72,17 @@ impl Touching {
         self.ra[c] = ra;
         self.rb[c] = rb;
     }
+
+    /// Entry `c`, as [`Self::put`] takes it.
+    #[inline(always)]
+    fn get(&self, c: usize) -> ([usize; 3], [f64; 6]) {
+        (
+            [self.slot[c], self.a[c], self.b[c]],
+            [
+                self.bx[c], self.by[c], self.bz[c], self.r2[c], self.ra[c], self.rb[c],
+            ],
+        )
+    }
 }
 
 /// One batch of `W` touching pairs (entries `g..g + W` of a [`Touching`]).
@@ -207,30 +218,21 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
             // a function, not a closure: always inlined, so that its lane
             // operations are compiled with the caller's target features
             #[inline(always)]
-            fn wrap<F: Lanes<W>, const W: usize>(d: F, len: f64, half: f64) -> F {
+            fn wrap<F: Lanes<W>, const W: usize>(d: F, len: f64, half: f64, open: bool) -> F {
+                // on an open axis (half period infinite) the wrap returns d
+                // as it is, NaN included, so it is skipped
+                if open {
+                    return d;
+                }
                 let (len, half) = (F::splat(len), F::splat(half));
                 let up = d.gt(half);
                 let down = d.lt(-half);
                 up.select(d - len, down.select(d + len, d))
             }
-            // on an open axis (half period infinite) the wrap returns d as
-            // it is, NaN included, so it is skipped
             let branch = V {
-                x: if open[0] {
-                    d.x
-                } else {
-                    wrap(d.x, img_len.x, img_half.x)
-                },
-                y: if open[1] {
-                    d.y
-                } else {
-                    wrap(d.y, img_len.y, img_half.y)
-                },
-                z: if open[2] {
-                    d.z
-                } else {
-                    wrap(d.z, img_len.z, img_half.z)
-                },
+                x: wrap(d.x, img_len.x, img_half.x, open[0]),
+                y: wrap(d.y, img_len.y, img_half.y, open[1]),
+                z: wrap(d.z, img_len.z, img_half.z, open[2]),
             };
             let r2 = branch.length_squared();
             let sum = ra + rb;
@@ -315,16 +317,9 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
         // pad the last batch with copies of its first lane (evaluated, never stored)
         let full = cnt - cnt % W;
         if full < cnt {
+            let (ids, e) = buf.get(full);
             for l in cnt..full + W {
-                buf.slot[l] = buf.slot[full];
-                buf.a[l] = buf.a[full];
-                buf.b[l] = buf.b[full];
-                buf.bx[l] = buf.bx[full];
-                buf.by[l] = buf.by[full];
-                buf.bz[l] = buf.bz[full];
-                buf.r2[l] = buf.r2[full];
-                buf.ra[l] = buf.ra[full];
-                buf.rb[l] = buf.rb[full];
+                buf.put(l, ids, e);
             }
         }
         // pass 2: the law, W touching pairs at a time
