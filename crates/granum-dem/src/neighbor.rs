@@ -146,15 +146,41 @@ struct Cells<'a> {
     id: &'a [u32],
     img: crate::domain::MinImage,
     skin: f64,
+    /// The positions' coordinates as three arrays (filled for particles in
+    /// cell order: the runs of [`Self::run_pairs`] read them in sequence).
+    xyz: [&'a [f64]; 3],
 }
 
 impl Cells<'_> {
+    /// [`Self::pairs`] compiled for AVX2 (wider distance tests); the same
+    /// pairs in the same order.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn pairs_avx2(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
+        self.pairs_body(c0, c1, out);
+    }
+
+    /// The pairs of cells `c0..c1` with the widest distance tests this CPU
+    /// runs (see [`Self::pairs_body`]).
+    fn pairs(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2
+            return unsafe { self.pairs_avx2(c0, c1, out) };
+        }
+        self.pairs_body(c0, c1, out);
+    }
+
     /// Appends the pairs of cells `c0..c1` (linear index, x fastest) to `out`,
     /// cell by cell. Within a cell the order depends on the path (inner
     /// cells of sorted particles go by rows); nothing downstream depends on
     /// it: the simulation sorts its slots by P and the id of I, and visits
     /// contacts by id.
-    fn pairs(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
+    #[inline(always)]
+    fn pairs_body(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
         let (grid, start) = (self.grid, self.start);
         let [nx, ny, nz] = grid.n;
         // Cells one away from every face of the grid have their 27 neighbours
@@ -248,7 +274,9 @@ impl Cells<'_> {
     }
 
     /// Appends the pairs of particle `a` with the particles `run` (all after
-    /// it, no minimum image needed): the tests of [`Self::cell_pair`].
+    /// it, no minimum image needed): the tests of [`Self::cell_pair`], the
+    /// distances of a block of candidates first (a loop without branches,
+    /// over the coordinate arrays), then the pairs of its hits.
     #[inline(always)]
     fn run_pairs(
         &self,
@@ -259,27 +287,38 @@ impl Cells<'_> {
         run: std::ops::Range<usize>,
         out: &mut Vec<[u32; 2]>,
     ) {
-        const TMP: usize = 64;
-        let (pos, radius, kind, id) = (self.pos, self.radius, self.kind, self.id);
+        const BLOCK: usize = 64;
+        let (radius, kind, id) = (self.radius, self.kind, self.id);
+        let [xs, ys, zs] = self.xyz;
         let skin = self.skin;
         let ida = id[a];
         let mut lo = run.start;
         while lo < run.end {
-            let hi = (lo + TMP).min(run.end);
-            let mut tmp = [[0u32; 2]; TMP];
-            let mut len = 0;
-            for b in lo..hi {
-                let cut = ra + radius[b] + skin;
-                let dx = xa - pos[b];
-                let hit = !(fa & (kind[b] == Kind::Fixed)) & (dx.length_squared() < cut * cut);
-                tmp[len] = if ida < id[b] {
-                    [a as u32, b as u32]
-                } else {
-                    [b as u32, a as u32]
-                };
-                len += hit as usize;
+            let hi = (lo + BLOCK).min(run.end);
+            let mut hit = [0u8; BLOCK];
+            let (bx, by, bz, br) = (&xs[lo..hi], &ys[lo..hi], &zs[lo..hi], &radius[lo..hi]);
+            for (j, h) in hit[..hi - lo].iter_mut().enumerate() {
+                // the same operations as `(xa - x_b).length_squared()`
+                let (dx, dy, dz) = (xa.x - bx[j], xa.y - by[j], xa.z - bz[j]);
+                let cut = ra + br[j] + skin;
+                *h = u8::from(dx * dx + dy * dy + dz * dz < cut * cut);
             }
-            out.extend_from_slice(&tmp[..len]);
+            // eight candidates per word; the hits are few
+            for (w, word) in hit.chunks_exact(8).enumerate() {
+                let mut bits = u64::from_le_bytes(word.try_into().expect("8 bytes"));
+                while bits != 0 {
+                    let b = lo + 8 * w + (bits.trailing_zeros() / 8) as usize;
+                    bits &= bits - 1;
+                    if fa && kind[b] == Kind::Fixed {
+                        continue;
+                    }
+                    out.push(if ida < id[b] {
+                        [a as u32, b as u32]
+                    } else {
+                        [b as u32, a as u32]
+                    });
+                }
+            }
             lo = hi;
         }
     }
@@ -288,7 +327,8 @@ impl Cells<'_> {
     /// in the order particle of c, particle of d.
     #[inline(always)]
     fn cell_pair(&self, c: usize, d: usize, out: &mut Vec<[u32; 2]>) {
-        const TMP: usize = 256;
+        // larger cell pairs take the branchy loop (few of their candidates hit)
+        const BRANCH_FREE_MAX: usize = 256;
         let (start, members) = (self.start, self.members);
         let (pos, radius, kind, id) = (self.pos, self.radius, self.kind, self.id);
         let (img, skin) = (self.img, self.skin);
@@ -297,7 +337,7 @@ impl Cells<'_> {
         if other.is_empty() {
             return;
         }
-        if own.len() * other.len() > TMP {
+        if own.len() * other.len() > BRANCH_FREE_MAX {
             for &a in own {
                 let a = a as usize;
                 let xa = pos[a];
@@ -319,8 +359,9 @@ impl Cells<'_> {
             return;
         }
         // the same tests without data-dependent branches: every candidate is
-        // written, the count advances on a hit
-        let mut tmp = [[0u32; 2]; TMP];
+        // written past the end, the length advances on a hit
+        out.reserve(own.len() * other.len());
+        let spare = &mut out.spare_capacity_mut()[..own.len() * other.len()];
         let mut len = 0;
         for &a in own {
             let a = a as usize;
@@ -334,89 +375,37 @@ impl Cells<'_> {
                 let hit =
                     (b > a) & !(fa & (kind[b] == Kind::Fixed)) & (dx.length_squared() < cut * cut);
                 let (pp, ii) = if id[a] < id[b] { (a, b) } else { (b, a) };
-                tmp[len] = [pp as u32, ii as u32];
+                spare[len].write([pp as u32, ii as u32]);
                 len += hit as usize;
             }
         }
-        out.extend_from_slice(&tmp[..len]);
+        // SAFETY: the first `len` spare elements were written
+        unsafe { out.set_len(out.len() + len) };
     }
 }
 
-/// A Verlet list of candidate pairs, `p` having the lower particle id.
+/// Particles binned into the cells of one grid (cells at least
+/// `2 R_max + skin` wide): a counting sort by cell, within a cell by index.
 #[derive(Debug, Clone, Default)]
-pub struct NeighborList {
-    /// Pairs are listed while their surface gap is below this length.
-    pub skin: f64,
-    /// Candidate pairs (particle indices), P first.
-    pub pairs: Vec<[u32; 2]>,
-    /// Positions at the last build.
-    x_ref: Vec<DVec3>,
-    /// Number of builds so far.
-    pub builds: u64,
-    /// Per-slab output of the parallel build, kept between builds (worker
-    /// threads then reuse their buffers instead of growing their allocators'
-    /// pools at every build).
-    slabs: Vec<Vec<[u32; 2]>>,
+pub struct CellBins {
+    /// The grid.
+    pub grid: CellGrid,
+    /// Where each cell's particles start in `members` (one entry per cell,
+    /// and the end).
+    pub start: Vec<u32>,
+    /// Particle indices, cell by cell.
+    pub members: Vec<u32>,
+    /// Whether the particles are stored in cell order (`members` is 0..n).
+    pub in_cell_order: bool,
 }
 
-impl NeighborList {
-    /// An empty list with the given skin (filled by [`Self::build`]).
-    pub fn new(skin: f64) -> Self {
-        Self {
-            skin,
-            ..Default::default()
-        }
-    }
-
-    /// Permutation that orders particles by cell (new index -> old index).
-    pub fn cell_order(p: &Particles, domain: &Domain, skin: f64) -> Vec<usize> {
-        let grid = CellGrid::new(&p.pos, domain, 2.0 * p.max_radius() + skin);
-        // counting sort by cell; within a cell by index (the order of sorting
-        // (cell, index) pairs)
-        let cell_of: Vec<u32> = p
-            .pos
-            .iter()
-            .map(|x| grid.index(grid.coords(*x)) as u32)
-            .collect();
-        let mut start = vec![0usize; grid.len() + 1];
-        for &c in &cell_of {
-            start[c as usize + 1] += 1;
-        }
-        for c in 0..grid.len() {
-            start[c + 1] += start[c];
-        }
-        let mut order = vec![0usize; cell_of.len()];
-        for (k, &c) in cell_of.iter().enumerate() {
-            order[start[c as usize]] = k;
-            start[c as usize] += 1;
-        }
-        order
-    }
-
-    /// Rebuilds the candidate pair list from scratch.
-    pub fn build(&mut self, p: &Particles, domain: &Domain) {
-        self.build_par(p, domain, None);
-    }
-
-    /// [`Self::build`], over slabs of cells in parallel in `pool`; the list is
-    /// the same, in the same order, whatever the pool.
-    pub fn build_par(&mut self, p: &Particles, domain: &Domain, pool: Option<&rayon::ThreadPool>) {
-        self.build_with(p, domain, pool, false);
-    }
-
-    /// [`Self::build_par`]; `general` takes the general cell loop even for
-    /// particles in cell order (tests: the shortcuts list the same pairs).
-    fn build_with(
-        &mut self,
-        p: &Particles,
-        domain: &Domain,
-        pool: Option<&rayon::ThreadPool>,
-        general: bool,
-    ) {
+impl CellBins {
+    /// The particles at their current positions, binned for a list with
+    /// this skin.
+    pub fn new(p: &Particles, domain: &Domain, skin: f64) -> Self {
         let n = p.len();
-        let grid = CellGrid::new(&p.pos, domain, 2.0 * p.max_radius() + self.skin);
+        let grid = CellGrid::new(&p.pos, domain, 2.0 * p.max_radius() + skin);
         let ncell = grid.len();
-        // counting sort of particles into cells
         let cell_of: Vec<u32> = p
             .pos
             .iter()
@@ -435,16 +424,120 @@ impl NeighborList {
             members[fill[c as usize] as usize] = k as u32;
             fill[c as usize] += 1;
         }
-        drop(fill);
+        let in_cell_order = cell_of.windows(2).all(|w| w[0] <= w[1]);
+        Self {
+            grid,
+            start,
+            members,
+            in_cell_order,
+        }
+    }
+
+    /// The permutation that puts the particles in cell order (new index ->
+    /// old index), for [`Particles::permute`].
+    pub fn order(&self) -> Vec<usize> {
+        self.members.iter().map(|&k| k as usize).collect()
+    }
+
+    /// The same bins for the particles permuted by [`Self::order`]: the
+    /// same cells, each holding a run of consecutive indices.
+    pub fn sorted(mut self) -> Self {
+        for (k, m) in self.members.iter_mut().enumerate() {
+            *m = k as u32;
+        }
+        self.in_cell_order = true;
+        self
+    }
+}
+
+/// A Verlet list of candidate pairs, `p` having the lower particle id.
+#[derive(Debug, Clone, Default)]
+pub struct NeighborList {
+    /// Pairs are listed while their surface gap is below this length.
+    pub skin: f64,
+    /// Candidate pairs (particle indices), P first.
+    pub pairs: Vec<[u32; 2]>,
+    /// Positions at the last build.
+    x_ref: Vec<DVec3>,
+    /// Number of builds so far.
+    pub builds: u64,
+    /// Per-slab output of the parallel build, kept between builds (worker
+    /// threads then reuse their buffers instead of growing their allocators'
+    /// pools at every build).
+    slabs: Vec<Vec<[u32; 2]>>,
+    /// The coordinates of the particles as three arrays (scratch of a build).
+    xyz: [Vec<f64>; 3],
+}
+
+impl NeighborList {
+    /// An empty list with the given skin (filled by [`Self::build`]).
+    pub fn new(skin: f64) -> Self {
+        Self {
+            skin,
+            ..Default::default()
+        }
+    }
+
+    /// Permutation that orders particles by cell (new index -> old index).
+    pub fn cell_order(p: &Particles, domain: &Domain, skin: f64) -> Vec<usize> {
+        CellBins::new(p, domain, skin).order()
+    }
+
+    /// Rebuilds the candidate pair list from scratch.
+    pub fn build(&mut self, p: &Particles, domain: &Domain) {
+        self.build_par(p, domain, None);
+    }
+
+    /// [`Self::build`], over slabs of cells in parallel in `pool`; the list is
+    /// the same, in the same order, whatever the pool.
+    pub fn build_par(&mut self, p: &Particles, domain: &Domain, pool: Option<&rayon::ThreadPool>) {
+        let bins = CellBins::new(p, domain, self.skin);
+        self.build_with(p, domain, &bins, pool, false);
+    }
+
+    /// [`Self::build_par`] from particles already binned with this list's
+    /// skin, at their current positions (`bins` from [`CellBins::new`], or
+    /// [`CellBins::sorted`] after the particles were put in its order).
+    pub fn build_binned(
+        &mut self,
+        p: &Particles,
+        domain: &Domain,
+        bins: &CellBins,
+        pool: Option<&rayon::ThreadPool>,
+    ) {
+        self.build_with(p, domain, bins, pool, false);
+    }
+
+    /// [`Self::build_binned`]; `general` takes the general cell loop even for
+    /// particles in cell order (tests: the shortcuts list the same pairs).
+    fn build_with(
+        &mut self,
+        p: &Particles,
+        domain: &Domain,
+        bins: &CellBins,
+        pool: Option<&rayon::ThreadPool>,
+        general: bool,
+    ) {
+        let n = p.len();
+        assert_eq!(bins.members.len(), n, "cell bins of another particle set");
+        let grid = &bins.grid;
+        let ncell = grid.len();
         // Particles stored in cell order (spatial sorting): a cell before c
         // holds only lower indices, so it contributes no pair (b > a) to c and
         // is skipped; the pairs are the same as without the skip.
-        let in_cell_order = !general && cell_of.windows(2).all(|w| w[0] <= w[1]);
-        drop(cell_of);
+        let in_cell_order = !general && bins.in_cell_order;
+        let (start, members) = (&bins.start[..], &bins.members[..]);
+        for (k, v) in self.xyz.iter_mut().enumerate() {
+            v.clear();
+            if in_cell_order {
+                v.extend(p.pos.iter().map(|x| x[k]));
+            }
+        }
+        let [xs, ys, zs] = &self.xyz;
         let cells = Cells {
-            grid: &grid,
-            start: &start,
-            members: &members,
+            grid,
+            start,
+            members,
             in_cell_order,
             pos: &p.pos[..n],
             radius: &p.radius[..n],
@@ -452,6 +545,7 @@ impl NeighborList {
             id: &p.id[..n],
             img: domain.image(),
             skin: self.skin,
+            xyz: [xs, ys, zs],
         };
         self.pairs.clear();
         let slabs = if pool.is_some() { 16 } else { 1 };
@@ -482,6 +576,7 @@ impl NeighborList {
         self.pairs.capacity() * 8
             + self.x_ref.capacity() * std::mem::size_of::<DVec3>()
             + self.slabs.iter().map(|v| v.capacity() * 8).sum::<usize>()
+            + self.xyz.iter().map(|v| v.capacity() * 8).sum::<usize>()
     }
 
     /// Positions at the last build (empty before the first).
@@ -536,7 +631,8 @@ mod tests {
             let mut fast = NeighborList::new(0.2);
             fast.build(&p, &domain);
             let mut general = NeighborList::new(0.2);
-            general.build_with(&p, &domain, None, true);
+            let bins = CellBins::new(&p, &domain, 0.2);
+            general.build_with(&p, &domain, &bins, None, true);
             assert!(fast.pairs.len() > 3000, "{} pairs", fast.pairs.len());
             // the same pairs (the order is free: slots are sorted after the build)
             let set = |l: &NeighborList| {
@@ -556,5 +652,24 @@ mod tests {
                 assert!(gap < 0.2, "gap {gap}");
             }
         }
+    }
+
+    #[test]
+    fn sorted_bins_are_the_bins_of_the_permuted_particles() {
+        let (mut p, domain) = sorted_cloud(2000, 9.0);
+        // scramble the cell order, then bin, permute and compare
+        let n = p.len();
+        let scramble: Vec<usize> = (0..n).map(|k| (k * 7919) % n).collect();
+        p.permute(&scramble);
+        let bins = CellBins::new(&p, &domain, 0.2);
+        assert!(!bins.in_cell_order);
+        p.permute(&bins.order());
+        let fresh = CellBins::new(&p, &domain, 0.2);
+        let sorted = bins.sorted();
+        assert!(fresh.in_cell_order && sorted.in_cell_order);
+        assert_eq!(fresh.start, sorted.start);
+        assert_eq!(fresh.members, sorted.members);
+        let ids: Vec<u32> = (0..n as u32).collect();
+        assert_eq!(sorted.members, ids);
     }
 }

@@ -91,6 +91,21 @@ impl Particles {
         kind: Kind,
     ) -> usize {
         let id = self.next_id_fast();
+        self.add_with_id(id, pos, radius, mass, species, kind)
+    }
+
+    /// Adds a sphere with an explicit id and mass (a saved state read back:
+    /// its ids need not be in creation order); returns its index. The caller
+    /// keeps the ids unique.
+    pub fn add_with_id(
+        &mut self,
+        id: u32,
+        pos: DVec3,
+        radius: f64,
+        mass: f64,
+        species: u16,
+        kind: Kind,
+    ) -> usize {
         self.id.push(id);
         self.pos.push(pos);
         self.vel.push(DVec3::ZERO);
@@ -172,22 +187,51 @@ impl Particles {
 
     /// Applies the permutation `order` (new index -> old index) to every array.
     pub fn permute(&mut self, order: &[usize]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
-            let new: Vec<T> = order.iter().map(|&o| v[o]).collect();
-            *v = new;
+        self.permute_par(order, None);
+    }
+
+    /// [`Self::permute`], the arrays permuted side by side in `pool`.
+    pub fn permute_par(&mut self, order: &[usize], pool: Option<&rayon::ThreadPool>) {
+        let Particles {
+            id,
+            pos,
+            vel,
+            omega,
+            force,
+            torque,
+            radius,
+            mass,
+            inv_mass,
+            inv_inertia,
+            species,
+            kind,
+        } = self;
+        // two halves of about the same bytes
+        let mut first = || {
+            gather(pos, order);
+            gather(vel, order);
+            gather(omega, order);
+            gather(id, order);
+            gather(species, order);
+            gather(kind, order);
+        };
+        let mut second = || {
+            gather(force, order);
+            gather(torque, order);
+            gather(radius, order);
+            gather(mass, order);
+            gather(inv_mass, order);
+            gather(inv_inertia, order);
+        };
+        match pool {
+            Some(pool) => {
+                pool.join(&mut first, &mut second);
+            }
+            None => {
+                first();
+                second();
+            }
         }
-        apply(&mut self.id, order);
-        apply(&mut self.pos, order);
-        apply(&mut self.vel, order);
-        apply(&mut self.omega, order);
-        apply(&mut self.force, order);
-        apply(&mut self.torque, order);
-        apply(&mut self.radius, order);
-        apply(&mut self.mass, order);
-        apply(&mut self.inv_mass, order);
-        apply(&mut self.inv_inertia, order);
-        apply(&mut self.species, order);
-        apply(&mut self.kind, order);
     }
 
     /// Number of free particles.
@@ -199,4 +243,10 @@ impl Particles {
     pub fn max_radius(&self) -> f64 {
         self.radius.iter().cloned().fold(0.0, f64::max)
     }
+}
+
+/// `v[k] = v_old[order[k]]` for every k.
+fn gather<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+    let new: Vec<T> = order.iter().map(|&o| v[o]).collect();
+    *v = new;
 }

@@ -6,7 +6,7 @@
 use super::kernel::SideOut;
 use super::parallel::{chunk_len, chunks, Shared, PAIR_CHUNK, PARTICLE_CHUNK};
 use super::store::Simulation;
-use crate::neighbor::NeighborList;
+use crate::neighbor::CellBins;
 use crate::particles::Kind;
 use glam::DVec3;
 
@@ -38,8 +38,11 @@ impl Simulation {
         // the ids of the old indices, and the old index of each new one
         let mut old_id = Vec::new();
         let mut perm: Option<Vec<usize>> = None;
-        if self.cfg.spatial_sort {
-            let order = NeighborList::cell_order(&self.particles, &self.cfg.domain, self.cfg.skin);
+        let domain = self.cfg.domain;
+        // one binning serves the sort and the build
+        let mut bins = CellBins::new(&self.particles, &domain, self.nlist.skin);
+        if self.cfg.spatial_sort && !bins.in_cell_order {
+            let order = bins.order();
             let nw = self.walls.len();
             if nw > 0 {
                 // the slots stay in their rows; their rows and flags move
@@ -50,20 +53,26 @@ impl Simulation {
                 }
                 self.wall_touching = wt;
             }
-            if order.iter().enumerate().any(|(k, &o)| k != o) {
-                old_id = self.particles.id.clone();
-                self.particles.permute(&order);
-                perm = Some(order);
-            }
+            old_id = self.particles.id.clone();
+            self.particles.permute_par(&order, self.pool.as_deref());
+            bins = bins.sorted();
+            perm = Some(order);
         }
         self.nlist
-            .build_par(&self.particles, &self.cfg.domain, self.pool.as_deref());
+            .build_binned(&self.particles, &domain, &bins, self.pool.as_deref());
+        drop(bins);
         let p = &self.particles;
         let n = p.len();
         let old_id: &[u32] = if perm.is_some() { &old_id } else { &p.id };
         // the list's own copy is not kept (the slots hold the pairs)
         let built = std::mem::take(&mut self.nlist.pairs);
         let m = built.len();
+        // the places are u32 (the lane kernel writes through them
+        // unchecked; the sort keys below hold a slot in 32 bits)
+        assert!(
+            2 * m <= u32::MAX as usize,
+            "{m} candidate pairs: too many for u32 places"
+        );
         // slot order: by P index (counting sort), then by the id of I
         let mut p_start = vec![0u32; n + 1];
         for &[a, _] in &built {
@@ -72,11 +81,12 @@ impl Simulation {
         for k in 0..n {
             p_start[k + 1] += p_start[k];
         }
-        let mut order = vec![0u32; m];
+        // each slot's sort key: the id of I above its index in `built`
+        let mut order = vec![0u64; m];
         {
             let mut fill = p_start.clone();
-            for (t, &[a, _]) in built.iter().enumerate() {
-                order[fill[a as usize] as usize] = t as u32;
+            for (t, &[a, b]) in built.iter().enumerate() {
+                order[fill[a as usize] as usize] = (u64::from(p.id[b as usize]) << 32) | t as u64;
                 fill[a as usize] += 1;
             }
         }
@@ -84,21 +94,20 @@ impl Simulation {
         let pchunk = chunk_len(n, self.cfg.threads, PARTICLE_CHUNK);
         {
             let so = Shared::new(&mut order);
-            let (p_start, built) = (&p_start, &built);
+            let p_start = &p_start;
             chunks(pool, n, pchunk, |lo, hi| {
                 // SAFETY: the runs of disjoint particle ranges are disjoint
                 let run = unsafe { so.range(p_start[lo] as usize, p_start[hi] as usize) };
                 let base = p_start[lo] as usize;
                 for k in lo..hi {
-                    run[p_start[k] as usize - base..p_start[k + 1] as usize - base]
-                        .sort_unstable_by_key(|&t| p.id[built[t as usize][1] as usize]);
+                    run[p_start[k] as usize - base..p_start[k + 1] as usize - base].sort_unstable();
                 }
                 false
             });
         }
         refill(&mut self.pairs, m, [0, 0]);
-        for (k, &t) in order.iter().enumerate() {
-            self.pairs[k] = built[t as usize];
+        for (k, &key) in order.iter().enumerate() {
+            self.pairs[k] = built[key as u32 as usize];
         }
         drop(order);
         drop(built);
@@ -192,10 +201,11 @@ impl Simulation {
         for k in 0..n {
             i_start[k + 1] += i_start[k];
         }
+        // each entry's sort key: the id of P above the slot
         let mut fill = i_start.clone();
-        let mut i_list = vec![0u32; m];
-        for (k, &[_, b]) in pairs.iter().enumerate() {
-            i_list[fill[b as usize] as usize] = k as u32;
+        let mut i_list = vec![0u64; m];
+        for (k, &[a, b]) in pairs.iter().enumerate() {
+            i_list[fill[b as usize] as usize] = (u64::from(p.id[a as usize]) << 32) | k as u64;
             fill[b as usize] += 1;
         }
         {
@@ -207,7 +217,7 @@ impl Simulation {
                 let base = i_start[lo] as usize;
                 for k in lo..hi {
                     segs[i_start[k] as usize - base..i_start[k + 1] as usize - base]
-                        .sort_unstable_by_key(|&q| p.id[pairs[q as usize][0] as usize]);
+                        .sort_unstable();
                 }
                 false
             });
@@ -217,11 +227,6 @@ impl Simulation {
         // has P's term at k + i_start[a + 1] and I's at x + p_start[b], x its
         // index in i_list (a permutation of the slots, so every place is
         // written once)
-        // the places are u32 (the lane kernel writes through them unchecked)
-        assert!(
-            2 * m <= u32::MAX as usize,
-            "{m} candidate pairs: too many for u32 places"
-        );
         let g_start: Vec<u32> = (0..=n).map(|k| i_start[k] + p_start[k]).collect();
         keep_len(&mut self.place, m);
         {
@@ -236,9 +241,10 @@ impl Simulation {
                         unsafe { *sp.at(2 * k) = k as u32 + i_start[a + 1] };
                     }
                     let x0 = i_start[a] as usize;
-                    for (x, &k) in i_list[x0..i_start[a + 1] as usize].iter().enumerate() {
+                    for (x, &key) in i_list[x0..i_start[a + 1] as usize].iter().enumerate() {
+                        let k = key as u32 as usize;
                         // SAFETY: distinct places hold distinct slots
-                        unsafe { *sp.at(2 * k as usize + 1) = (x0 + x) as u32 + p_start[a] };
+                        unsafe { *sp.at(2 * k + 1) = (x0 + x) as u32 + p_start[a] };
                     }
                 }
                 false
