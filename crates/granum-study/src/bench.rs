@@ -171,13 +171,15 @@ pub fn cell_speed(
 /// simulation exactly as `run` restores it (the state's own scenario: its dt,
 /// skins, flat walls, friction and wall velocities), stepped with nothing
 /// else (no CG, time series or checkpoints). What `bench point --from` on
-/// the same file adds to it is the cost of the run loop.
+/// the same file adds to it is the cost of the run loop. `skin` replaces
+/// the state's Verlet skin.
 pub fn state_speed(
     path: &std::path::Path,
     threads: usize,
     steps: u64,
     warmup: u64,
     kernel: KernelChoice,
+    skin: Option<f64>,
 ) -> Result<CellSpeed, BenchError> {
     let (_, run) = crate::run::read_state(path, threads)?;
     if run.stage == crate::cell::Stage::Done {
@@ -189,7 +191,12 @@ pub fn state_speed(
     let sim = run.sim;
     let mut cfg = sim.config().clone();
     kernel.apply(&mut cfg);
-    if (cfg.simd, cfg.avx512) == (sim.config().simd, sim.config().avx512) {
+    if let Some(s) = skin {
+        cfg.skin = s;
+    }
+    if (cfg.simd, cfg.avx512, cfg.skin)
+        == (sim.config().simd, sim.config().avx512, sim.config().skin)
+    {
         return time_engine(sim, threads, steps, warmup);
     }
     let (state, species, walls) = (sim.state(), sim.species().clone(), sim.walls().to_vec());

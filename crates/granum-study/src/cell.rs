@@ -244,6 +244,9 @@ pub struct CellRun {
     /// Lowest mechanical energy seen in the current pour stage (not part of
     /// the state: it only decides whether to stop, never what happens).
     energy_floor: Option<f64>,
+    /// Neighbour-list builds and their seconds in the stages' simulations
+    /// that were replaced (not part of the state: bookkeeping for benches).
+    past_list_work: (u64, f64),
 }
 
 /// Earliest time at which a pour stage may count as settled: particles
@@ -313,6 +316,7 @@ impl CellRun {
             last_steps: 0,
             last_stage_end: (0.0, 0),
             energy_floor: None,
+            past_list_work: (0, 0.0),
         })
     }
 
@@ -333,6 +337,7 @@ impl CellRun {
             last_steps: 0,
             last_stage_end: (0.0, 0),
             energy_floor: None,
+            past_list_work: (0, 0.0),
         })
     }
 
@@ -349,6 +354,16 @@ impl CellRun {
     /// Time within the current stage (the shear stage starts at t = 0).
     pub fn stage_time(&self) -> f64 {
         self.sim.time()
+    }
+
+    /// Neighbour-list builds since this run was started or restored, and
+    /// the seconds they took (over every stage's simulation).
+    pub fn list_work(&self) -> (u64, f64) {
+        let (builds, secs) = self.past_list_work;
+        (
+            builds + self.sim.neighbor_builds(),
+            secs + self.sim.timings().neighbor,
+        )
     }
 
     /// Takes up to `max_steps` steps; stops early at the end of a stage.
@@ -478,6 +493,7 @@ impl CellRun {
 
     fn finish_stage(&mut self) -> Result<(), DemError> {
         self.last_stage_end = (self.sim.time(), self.sim.step_count());
+        self.past_list_work = self.list_work();
         let spec = &self.spec;
         let hw = 0.5 * spec.width;
         match self.stage {

@@ -136,8 +136,7 @@ pub fn decode_cell_state(d: &mut Decoder) -> Result<CellState, StateError> {
         } else {
             Kind::Free
         };
-        let idx = p.add_with_mass(pos[k], radius[k], mass[k], species[k], kind);
-        p.id[idx] = id[k];
+        let idx = p.add_with_id(id[k], pos[k], radius[k], mass[k], species[k], kind);
         p.vel[idx] = vel[k];
         p.omega[idx] = omega[k];
         p.force[idx] = force[k];

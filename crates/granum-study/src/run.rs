@@ -301,6 +301,10 @@ pub struct StagePhases {
     pub n_samples: u64,
     /// Seconds writing snapshots.
     pub snapshots: f64,
+    /// Neighbour-list builds (within the engine's seconds).
+    pub rebuilds: u64,
+    /// Seconds of those builds (part of `engine`).
+    pub list: f64,
 }
 
 impl StagePhases {
@@ -560,7 +564,9 @@ pub fn run_cell(
         let stage_now = run.stage;
         let np = run.sim.particles().len() as f64;
         let t_engine = Instant::now();
+        let list0 = run.list_work();
         let mut progress = run.advance(n)?;
+        let list1 = run.list_work();
         let taken = run.last_steps;
         stage_steps_taken += taken;
         if matches!(progress, Progress::Running)
@@ -580,6 +586,8 @@ pub fn run_cell(
             e.engine += t_engine.elapsed().as_secs_f64();
             e.steps += taken;
             e.particle_steps += taken as f64 * np;
+            e.rebuilds += list1.0 - list0.0;
+            e.list += list1.1 - list0.1;
         }
         if matches!(progress, Progress::StageDone { .. }) {
             stage_steps_taken = 0;

@@ -525,6 +525,10 @@ pub struct CellBenchArgs {
     /// the run loop.
     #[arg(long, conflicts_with_all = ["model", "no_sort"])]
     pub from: Option<PathBuf>,
+    /// With --from: this Verlet skin instead of the state's (results do not
+    /// depend on it, bit for bit; only the speed does).
+    #[arg(long, requires = "from")]
+    pub skin: Option<f64>,
     /// Timed steps.
     #[arg(long, default_value_t = 10000)]
     pub steps: u64,

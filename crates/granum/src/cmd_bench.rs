@@ -85,7 +85,7 @@ fn cell(a: CellBenchArgs) -> Result<()> {
                     k.choice(),
                 )?,
                 (None, Some(f)) => {
-                    granum_study::bench::state_speed(f, t, a.steps, a.warmup, k.choice())?
+                    granum_study::bench::state_speed(f, t, a.steps, a.warmup, k.choice(), a.skin)?
                 }
                 (None, None) => unreachable!("clap requires --lammps-data or --from"),
             };

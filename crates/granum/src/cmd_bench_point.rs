@@ -84,6 +84,12 @@ pub fn bench_point(a: PointBenchArgs) -> Result<()> {
                     st.steps, bench.scenario.cg.sample_every
                 );
             }
+            println!(
+                "    neighbour lists: {} builds (one per {:.1} steps), {:.1}% of the engine's time",
+                st.rebuilds,
+                st.steps as f64 / st.rebuilds.max(1) as f64,
+                100.0 * st.list / engine.max(1e-12)
+            );
             let p = bench.project(st);
             println!(
                 "    full stage: {:.0} steps, {:.0} checkpoints ({:.2} s each), {:.0} CG samples ({:.3} s each): {}",
