@@ -296,3 +296,69 @@ fn a_checkpoint_matches_its_scenario_by_values_not_by_text() {
         .to_string();
     assert!(err.contains("different scenario"), "{err}");
 }
+
+#[test]
+fn the_phase_times_count_each_stages_list_builds() {
+    let scn = smoke(5.0);
+    let dir = tempfile::tempdir().unwrap();
+    let mut phases = granum_study::run::PhaseTimes::default();
+    let opts = RunOptions {
+        phases: Some(&mut phases),
+        ..Default::default()
+    };
+    run_cell(dir.path(), &scn, &mut NoSampler, opts).unwrap();
+    let names: Vec<&str> = phases.stages.iter().map(|s| s.stage.as_str()).collect();
+    assert_eq!(names, ["walls", "fill", "shear"]);
+    for st in &phases.stages {
+        // every stage builds its list at least once; its builds are part of
+        // the engine's time
+        assert!(st.rebuilds >= 1, "{}: {} builds", st.stage, st.rebuilds);
+        assert!(
+            st.rebuilds <= st.steps,
+            "{}: {} builds",
+            st.stage,
+            st.rebuilds
+        );
+        assert!(
+            st.list > 0.0 && st.list < st.engine,
+            "{}: {} of {} s",
+            st.stage,
+            st.list,
+            st.engine
+        );
+    }
+    // the pours fall: they rebuild more often per step than the shear
+    let per_step = |k: usize| phases.stages[k].rebuilds as f64 / phases.stages[k].steps as f64;
+    assert!(
+        per_step(0) > per_step(2),
+        "walls {} shear {}",
+        per_step(0),
+        per_step(2)
+    );
+}
+
+#[test]
+fn bench_cell_from_a_state_takes_another_skin() {
+    use granum_study::reference::KernelChoice;
+    let scn = smoke(40.0);
+    let dir = tempfile::tempdir().unwrap();
+    // stop at the first checkpoint (the end of the walls stage): the fill's
+    // particles are about to fall
+    let opts = RunOptions {
+        stop_after_checkpoints: Some(1),
+        ..Default::default()
+    };
+    run_cell(dir.path(), &scn, &mut NoSampler, opts).unwrap();
+    let state = dir.path().join("checkpoint.bin");
+    let speed = |skin| {
+        granum_study::bench::state_speed(&state, 1, 400, 0, KernelChoice::Lanes, skin).unwrap()
+    };
+    let (own, wide) = (speed(None), speed(Some(1.0)));
+    assert!(own.list_builds >= 4, "{} builds", own.list_builds);
+    assert!(
+        wide.list_builds < own.list_builds,
+        "skin 1.0: {} builds, the state's skin: {}",
+        wide.list_builds,
+        own.list_builds
+    );
+}
