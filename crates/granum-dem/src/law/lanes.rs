@@ -14,7 +14,7 @@
 //! |---|---|
 //! | `if |f_n| != 0 { friction }` | friction computed in every lane, then selected where `|f_n| != 0` (NaN counts as != 0, as in the scalar test) |
 //! | `if mu != 0 { sub-law }` | the same test, once per batch (the parameters are common to all lanes) |
-//! | Coulomb: `if |F*|² <= limit² { F* } else { slip }` | both computed, selected per lane with the same ordered `<=` |
+//! | Coulomb: `if |F*|² <= limit² { F* } else { slip }` | the same ordered `<=` per lane; where every lane sticks the slip is not computed, else both are computed and selected per lane |
 //!
 //! glam's formulas are mirrored term by term: `a.dot(b) = (a.x b.x + a.y b.y) + a.z b.z`,
 //! `a.cross(b) = (a.y b.z − b.y a.z, a.z b.x − b.z a.x, a.x b.y − b.x a.y)`,
@@ -135,6 +135,8 @@ pub trait Mask<F>: Copy {
     fn select(self, a: F, b: F) -> F;
     /// True if any lane is set.
     fn any(self) -> bool;
+    /// True if every lane is set.
+    fn all(self) -> bool;
     /// Bit l set where lane l is set.
     fn bits(self) -> u32;
     /// [`Mask::select`] on each component.
@@ -165,6 +167,27 @@ mod avx {
     use std::arch::x86_64::*;
 
     const W: usize = 4;
+
+    /// Row `mask`: the 32-bit halves of the 64-bit lanes whose bit is set in
+    /// `mask`, in lane order, then zeros (lanes past the count are don't-care).
+    static PACK: [[i32; 8]; 16] = {
+        let mut t = [[0i32; 8]; 16];
+        let mut m = 0;
+        while m < 16 {
+            let mut c = 0;
+            let mut l: i32 = 0;
+            while l < 4 {
+                if (m >> l) & 1 != 0 {
+                    t[m][2 * c] = 2 * l;
+                    t[m][2 * c + 1] = 2 * l + 1;
+                    c += 1;
+                }
+                l += 1;
+            }
+            m += 1;
+        }
+        t
+    };
 
     /// One f64 per lane.
     #[derive(Clone, Copy, Debug)]
@@ -269,6 +292,32 @@ mod avx {
                 }
             }
         }
+
+        const COMPRESS: bool = true;
+
+        // AVX2 has no compress: one permutation of the eight 32-bit halves
+        // (from a table by mask), then a full store
+        #[inline(always)]
+        unsafe fn compact(self, mask: u32, dst: *mut f64) {
+            // SAFETY: the caller's promise (W writable f64); the table has
+            // 16 rows of 8 i32
+            unsafe {
+                let idx = _mm256_loadu_si256(PACK.as_ptr().add((mask & 0xf) as usize) as *const _);
+                let v = _mm256_permutevar8x32_ps(_mm256_castpd_ps(self.0), idx);
+                _mm256_storeu_pd(dst, _mm256_castps_pd(v));
+            }
+        }
+
+        #[inline(always)]
+        unsafe fn compact_index(src: &[usize; W], mask: u32, dst: *mut usize) {
+            // usize is 64 bits on x86_64
+            // SAFETY: `src` holds W readable, `dst` W writable 64-bit values
+            unsafe {
+                let idx = _mm256_loadu_si256(PACK.as_ptr().add((mask & 0xf) as usize) as *const _);
+                let v = _mm256_loadu_si256(src.as_ptr() as *const _);
+                _mm256_storeu_si256(dst as *mut _, _mm256_permutevar8x32_epi32(v, idx));
+            }
+        }
     }
 
     impl Mask<F> for M {
@@ -279,6 +328,10 @@ mod avx {
         #[inline(always)]
         fn any(self) -> bool {
             unsafe { _mm256_movemask_pd(self.0) != 0 }
+        }
+        #[inline(always)]
+        fn all(self) -> bool {
+            unsafe { _mm256_movemask_pd(self.0) == 0b1111 }
         }
         #[inline(always)]
         fn bits(self) -> u32 {
@@ -507,6 +560,10 @@ mod avx512 {
             self.0 != 0
         }
         #[inline(always)]
+        fn all(self) -> bool {
+            self.0 == 0xff
+        }
+        #[inline(always)]
         fn bits(self) -> u32 {
             self.0 as u32
         }
@@ -650,6 +707,10 @@ mod portable {
         #[inline(always)]
         fn any(self) -> bool {
             self.0.iter().any(|&m| m != 0)
+        }
+        #[inline(always)]
+        fn all(self) -> bool {
+            self.0.iter().all(|&m| m != 0)
         }
         #[inline(always)]
         fn bits(self) -> u32 {
@@ -807,6 +868,11 @@ pub struct HistLanes<F> {
 fn coulomb<F: Lane>(f_trial: V<F>, spring: &mut V<F>, k: F, gamma: F, v: V<F>, limit: F) -> V<F> {
     let f2 = f_trial.length_squared();
     let stick = f2.le(limit * limit);
+    if stick.all() {
+        // every lane sticks (most batches): the slip values would all be
+        // selected away, so their square root and four divisions are skipped
+        return f_trial;
+    }
     let f_slip = f_trial.mul_s(limit / f2.sqrt());
     let spring_slip = (-(f_slip + V::scaled(gamma, v))).div_s(k);
     *spring = stick.select3(*spring, spring_slip);
@@ -912,4 +978,141 @@ pub fn evaluate<F: Lane>(
         couple = friction.select3(couple + c_t, couple);
     }
     (force, couple)
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::{evaluate, Avx2, HistLanes, KinLanes, Lanes, V};
+    use crate::law::{self, ContactKinematics, History};
+    use crate::species::ContactParams;
+    use glam::DVec3;
+
+    /// Lane l of a vector of lanes.
+    fn lane(v: V<Avx2>, l: usize) -> DVec3 {
+        DVec3::new(v.x.to_array()[l], v.y.to_array()[l], v.z.to_array()[l])
+    }
+
+    fn lanes(v: [DVec3; 4]) -> V<Avx2> {
+        V {
+            x: Avx2::from_array(v.map(|u| u.x)),
+            y: Avx2::from_array(v.map(|u| u.y)),
+            z: Avx2::from_array(v.map(|u| u.z)),
+        }
+    }
+
+    fn bits(v: DVec3) -> [u64; 3] {
+        v.to_array().map(f64::to_bits)
+    }
+
+    /// Four contacts through the 4-lane law against the scalar law, bit for
+    /// bit. `slip[l]` loads lane l's springs far beyond the Coulomb limit.
+    #[target_feature(enable = "avx2")]
+    unsafe fn four_contacts_match(slip: [bool; 4], nan: bool) {
+        let p = ContactParams::study(2000.0, 2.5, 0.5, 0.3, 0.2);
+        let dt = 1e-3;
+        let kin: [ContactKinematics; 4] = std::array::from_fn(|l| {
+            let x = l as f64;
+            let n = DVec3::new(0.3 + 0.1 * x, -0.2, 0.9).normalize();
+            let v_n = -0.01 * (x + 1.0);
+            let v_t = DVec3::new(0.02, 0.01 * x, 0.0).reject_from(n);
+            ContactKinematics {
+                n,
+                r_pi: 0.99 - 0.001 * x,
+                delta: if nan && l == 1 {
+                    f64::NAN
+                } else {
+                    0.01 + 0.001 * x
+                },
+                d_eff: 0.5 + 0.01 * x,
+                v_n,
+                v_t,
+                dv: v_t + v_n * n,
+                w_rel: DVec3::new(0.1, -0.2 * x, 0.05),
+                pair: true,
+            }
+        });
+        let hist: [History; 4] = std::array::from_fn(|l| {
+            // a small stretch sticks; 1.0 is ~100 times the Coulomb limit
+            let s = if slip[l] { 1.0 } else { 1e-5 };
+            History {
+                sliding: DVec3::new(s, 0.5 * s, 0.0),
+                rolling: DVec3::new(0.0, s, -s),
+                torsion: s * kin[l].n,
+            }
+        });
+        let kl = KinLanes {
+            n: lanes(kin.map(|k| k.n)),
+            r_pi: Avx2::from_array(kin.map(|k| k.r_pi)),
+            delta: Avx2::from_array(kin.map(|k| k.delta)),
+            d_eff: Avx2::from_array(kin.map(|k| k.d_eff)),
+            v_n: Avx2::from_array(kin.map(|k| k.v_n)),
+            v_t: lanes(kin.map(|k| k.v_t)),
+            dv: lanes(kin.map(|k| k.dv)),
+            w_rel: lanes(kin.map(|k| k.w_rel)),
+        };
+        let mut hl = HistLanes {
+            sliding: lanes(hist.map(|h| h.sliding)),
+            rolling: lanes(hist.map(|h| h.rolling)),
+            torsion: lanes(hist.map(|h| h.torsion)),
+        };
+        let (force, couple) = evaluate(&p, &kl, &mut hl, dt);
+        for l in 0..4 {
+            let mut h = hist[l];
+            let out = law::evaluate(&p, &kin[l], &mut h, dt);
+            let what = format!("lane {l}, slip {slip:?}, nan {nan}");
+            assert_eq!(bits(lane(force, l)), bits(out.force), "force, {what}");
+            assert_eq!(bits(lane(couple, l)), bits(out.couple), "couple, {what}");
+            assert_eq!(
+                bits(lane(hl.sliding, l)),
+                bits(h.sliding),
+                "sliding, {what}"
+            );
+            assert_eq!(
+                bits(lane(hl.rolling, l)),
+                bits(h.rolling),
+                "rolling, {what}"
+            );
+            assert_eq!(
+                bits(lane(hl.torsion, l)),
+                bits(h.torsion),
+                "torsion, {what}"
+            );
+            // the case is what it says: a slipping lane's tangential force
+            // is at the Coulomb limit, a sticking lane's below it
+            let f_t = (out.force - out.f_n * kin[l].n).length();
+            let limit = p.mu_s * out.f_n.abs();
+            if nan {
+                continue;
+            }
+            if slip[l] {
+                assert!(
+                    (f_t - limit).abs() <= 1e-12 * limit,
+                    "{what}: {f_t} vs {limit}"
+                );
+            } else {
+                assert!(f_t < 0.5 * limit, "{what}: {f_t} vs {limit}");
+            }
+        }
+    }
+
+    /// The Coulomb step skips the slip where every lane sticks: batches that
+    /// all stick, that all slip, and that mix (each lane in turn slipping),
+    /// one with a NaN lane, give the scalar law's bits.
+    #[test]
+    fn sticking_and_slipping_batches_match_the_scalar_law() {
+        if !is_x86_feature_detected!("avx2") {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        }
+        let mut cases = vec![([false; 4], false), ([true; 4], false), ([false; 4], true)];
+        for l in 0..4 {
+            let mut s = [false; 4];
+            s[l] = true;
+            cases.push((s, false));
+        }
+        for (slip, nan) in cases {
+            // SAFETY: the CPU has AVX2
+            unsafe { four_contacts_match(slip, nan) };
+        }
+    }
 }

@@ -38,23 +38,40 @@ struct Touching {
     rb: [f64; BUF],
 }
 
-/// The 8 flags as bits (bit l: `f[l]`): a bool is one byte, 0 or 1, and
-/// the multiply gathers bit 0 of each byte into the top byte.
+/// The `W` flags (8 or 4) as bits (bit l: `f[l]`): a bool is one byte, 0
+/// or 1, and the multiply gathers bit 0 of each byte into the top byte.
 #[inline(always)]
-fn flag_bits(f: &[bool; 8]) -> u32 {
-    // SAFETY: [bool; 8] is 8 bytes
-    let x = u64::from_le_bytes(unsafe { std::mem::transmute::<[bool; 8], [u8; 8]>(*f) });
-    (x.wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
+fn flag_bits<const W: usize>(f: &[bool; W]) -> u32 {
+    if W == 8 {
+        // SAFETY: [bool; 8] is 8 readable bytes
+        let x = unsafe { (f.as_ptr() as *const u64).read_unaligned() };
+        (x.wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
+    } else {
+        assert!(W == 4);
+        // SAFETY: [bool; 4] is 4 readable bytes
+        let x = unsafe { (f.as_ptr() as *const u32).read_unaligned() } as u64;
+        // byte l (bit 8 l) to bit 24 + l; the other products land on bits
+        // outside 24..28, all distinct, so nothing carries into them
+        ((x.wrapping_mul(0x0102_0408) >> 24) & 0xf) as u32
+    }
 }
 
-/// Sets `f[l]` to bit l of `bits`: each byte gets the bit its lane selects,
-/// then 0 or 1 from its top bit.
+/// Sets `f[l]` to bit l of `bits` (`W` = 8 or 4): each byte gets the bit its
+/// lane selects, then 0 or 1 from its top bit.
 #[inline(always)]
-fn set_flags(f: &mut [bool; 8], bits: u32) {
-    let x = ((bits & 0xff) as u64).wrapping_mul(0x0101_0101_0101_0101) & 0x8040_2010_0804_0201;
-    let x = (x.wrapping_add(0x7f7f_7f7f_7f7f_7f7f) >> 7) & 0x0101_0101_0101_0101;
-    // SAFETY: every byte is 0 or 1, a valid bool
-    *f = unsafe { std::mem::transmute::<[u8; 8], [bool; 8]>(x.to_le_bytes()) };
+fn set_flags<const W: usize>(f: &mut [bool; W], bits: u32) {
+    if W == 8 {
+        let x = ((bits & 0xff) as u64).wrapping_mul(0x0101_0101_0101_0101) & 0x8040_2010_0804_0201;
+        let x = (x.wrapping_add(0x7f7f_7f7f_7f7f_7f7f) >> 7) & 0x0101_0101_0101_0101;
+        // SAFETY: 8 writable bytes; every byte is 0 or 1, a valid bool
+        unsafe { (f.as_mut_ptr() as *mut u64).write_unaligned(x) };
+    } else {
+        assert!(W == 4);
+        let x = (bits & 0xf).wrapping_mul(0x0101_0101) & 0x0804_0201;
+        let x = (x.wrapping_add(0x7f7f_7f7f) >> 7) & 0x0101_0101;
+        // SAFETY: 4 writable bytes; every byte is 0 or 1, a valid bool
+        unsafe { (f.as_mut_ptr() as *mut u32).write_unaligned(x) };
+    }
 }
 
 impl Touching {
@@ -237,11 +254,11 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
             let r2 = branch.length_squared();
             let sum = ra + rb;
             let touch = r2.nge(sum * sum).bits();
-            if F::COMPRESS && W == 8 {
-                // the touching flags of the 8 slots as bits and back (each
+            if F::COMPRESS {
+                // the touching flags of the W slots as bits and back (each
                 // bool is one byte, 0 or 1)
-                let t8: &mut [bool; 8] = (&mut touching[j..j + 8]).try_into().unwrap();
-                let was = flag_bits(t8);
+                let tw: &mut [bool; W] = (&mut touching[j..j + W]).try_into().unwrap();
+                let was = flag_bits(tw);
                 // one rarely taken branch: a pair that just separated
                 let sep = was & !touch;
                 if sep != 0 {
@@ -252,7 +269,7 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                         }
                     }
                 }
-                set_flags(t8, touch);
+                set_flags(tw, touch);
                 let slot: [usize; W] = std::array::from_fn(|l| j + l);
                 // SAFETY: cnt <= j - lo, and j + W <= hi <= lo + SUB, so
                 // cnt + W <= SUB < BUF
@@ -494,13 +511,20 @@ unsafe fn store_springs<F: Lanes<W>, const W: usize>(
 mod tests {
     use super::{flag_bits, set_flags};
 
-    /// Every pattern of 8 flags goes to bits and back unchanged.
+    /// Every pattern of 8 and of 4 flags goes to bits and back unchanged.
     #[test]
     fn flags_to_bits_and_back() {
         for bits in 0u32..256 {
             let f: [bool; 8] = std::array::from_fn(|l| (bits >> l) & 1 != 0);
             assert_eq!(flag_bits(&f), bits, "{f:?}");
             let mut g = [!f[0]; 8];
+            set_flags(&mut g, bits);
+            assert_eq!(g, f, "{bits:#x}");
+        }
+        for bits in 0u32..16 {
+            let f: [bool; 4] = std::array::from_fn(|l| (bits >> l) & 1 != 0);
+            assert_eq!(flag_bits(&f), bits, "{f:?}");
+            let mut g = [!f[0]; 4];
             set_flags(&mut g, bits);
             assert_eq!(g, f, "{bits:#x}");
         }
