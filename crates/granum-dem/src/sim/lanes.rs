@@ -511,22 +511,21 @@ unsafe fn store_springs<F: Lanes<W>, const W: usize>(
 mod tests {
     use super::{flag_bits, set_flags};
 
-    /// Every pattern of 8 and of 4 flags goes to bits and back unchanged.
+    /// Every pattern of `W` flags goes to bits and back unchanged.
+    fn round_trip<const W: usize>() {
+        for bits in 0u32..1 << W {
+            let f: [bool; W] = std::array::from_fn(|l| (bits >> l) & 1 != 0);
+            assert_eq!(flag_bits(&f), bits, "{f:?}");
+            let mut g = [!f[0]; W];
+            set_flags(&mut g, bits);
+            assert_eq!(g, f, "{bits:#x}");
+        }
+    }
+
+    /// All 256 patterns of 8 flags and all 16 of 4.
     #[test]
     fn flags_to_bits_and_back() {
-        for bits in 0u32..256 {
-            let f: [bool; 8] = std::array::from_fn(|l| (bits >> l) & 1 != 0);
-            assert_eq!(flag_bits(&f), bits, "{f:?}");
-            let mut g = [!f[0]; 8];
-            set_flags(&mut g, bits);
-            assert_eq!(g, f, "{bits:#x}");
-        }
-        for bits in 0u32..16 {
-            let f: [bool; 4] = std::array::from_fn(|l| (bits >> l) & 1 != 0);
-            assert_eq!(flag_bits(&f), bits, "{f:?}");
-            let mut g = [!f[0]; 4];
-            set_flags(&mut g, bits);
-            assert_eq!(g, f, "{bits:#x}");
-        }
+        round_trip::<8>();
+        round_trip::<4>();
     }
 }
