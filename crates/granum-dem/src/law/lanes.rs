@@ -79,8 +79,9 @@ pub trait Lanes<const W: usize>: Lane {
     /// Each `dst[l]`, l < n, must point to three writable f64.
     unsafe fn store3(v: V<Self>, dst: [*mut f64; W], n: usize);
 
-    /// Whether [`Lanes::compact`] and [`Lanes::compact_index`] are single
-    /// instructions (else the lane driver appends lane by lane).
+    /// Whether [`Lanes::compact`] and [`Lanes::compact_index`] are vector
+    /// operations, a compress (AVX-512) or a permutation by mask (AVX2),
+    /// each with one full store (else the lane driver appends lane by lane).
     const COMPRESS: bool = false;
 
     /// Stores the lanes whose bit is set in `mask`, in lane order, at
