@@ -3,6 +3,7 @@
 # the function that holds them (AVX2, AVX-512F). An operation reached through
 # a closure or helper the compiler did not inline is compiled without them
 # and runs as a call, several times slower (docs/performance-log.md, row 35).
+# The pair search's AVX2 distance tests (row 48) are held to the same rule.
 # This check fails when a lane kernel of the built binary calls anything but
 # the panic paths and libc's memory functions: every lane helper must be
 # inlined. Calls through the GOT are resolved to the function they reach.
@@ -31,7 +32,8 @@ for line in run("readelf", "-rW", binary).splitlines():
         got[int(f[0], 16)] = f[4]
 allowed = re.compile(r"panic|unwrap_failed|expect_failed|slice_.*fail|index_order|len_mismatch|"
                      r"assert_failed|alloc|memcpy|memset|memmove")
-kernel = re.compile(r"^[0-9a-f]+ <(granum_dem::sim::lanes::lanes_range_(avx2|avx512|plain)[^>]*)>:$")
+kernel = re.compile(r"^[0-9a-f]+ <(granum_dem::sim::lanes::lanes_range_(avx2|avx512|plain)[^>]*"
+                    r"|granum_dem::neighbor::Cells::pairs_avx2)>:$")
 fn, kernels, bad = None, 0, []
 for line in run("objdump", "-d", "-C", "--no-show-raw-insn", binary).splitlines():
     if re.match(r"^[0-9a-f]+ <.*>:$", line):

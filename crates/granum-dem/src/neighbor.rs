@@ -13,6 +13,7 @@
 //! never listed.
 
 use crate::domain::Domain;
+use crate::law::lanes::{Lanes, Mask};
 use crate::particles::{Kind, Particles};
 use glam::DVec3;
 
@@ -111,6 +112,7 @@ impl CellGrid {
     }
 
     /// The distinct neighbour coordinates (offsets −1, 0, +1) along axis k.
+    #[inline(always)]
     fn axis_neighbours(&self, k: usize, c: usize) -> ([usize; 3], usize) {
         let n = self.n[k];
         let mut out = [0usize; 3];
@@ -134,6 +136,18 @@ impl CellGrid {
     }
 }
 
+/// Which code lists the pairs (all list the same pairs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Search {
+    /// Runs of consecutive indices for particles in cell order, in the
+    /// widest lanes this CPU has.
+    Fastest,
+    /// The same with portable lanes.
+    Portable,
+    /// The general cell loop, whatever the particle order.
+    General,
+}
+
 /// What the pair search of one build needs.
 struct Cells<'a> {
     grid: &'a CellGrid,
@@ -146,9 +160,55 @@ struct Cells<'a> {
     id: &'a [u32],
     img: crate::domain::MinImage,
     skin: f64,
-    /// The positions' coordinates as three arrays (filled for particles in
-    /// cell order: the runs of [`Self::run_pairs`] read them in sequence).
-    xyz: [&'a [f64]; 3],
+    /// The positions' coordinates and the radii as four arrays, each
+    /// [`PAD`] elements longer than the particles (filled for particles in
+    /// cell order: the runs of [`Self::run_pairs`] read them in sequence, a
+    /// lane group at a time, past a run's end).
+    xyzr: [&'a [f64]; 4],
+}
+
+/// Elements past the last particle in each array of [`Cells::xyzr`]: a lane
+/// group that starts at a run's last candidate reads them (its lanes past
+/// the run are masked off).
+const PAD: usize = 4;
+
+/// One axis of the minimum image in lanes: the period, half of it and its
+/// negative (infinite halves on open axes).
+struct Period<L> {
+    len: L,
+    half: L,
+    neg_half: L,
+}
+
+impl<L: Lanes<4>> Period<L> {
+    #[inline(always)]
+    fn new(len: f64, half: f64) -> Self {
+        Period {
+            len: L::splat(len),
+            half: L::splat(half),
+            neg_half: L::splat(-half),
+        }
+    }
+}
+
+/// `d` shifted by a period where it exceeds half a period, as
+/// [`crate::domain::MinImage::apply`] does on one axis (a NaN stays).
+#[inline(always)]
+fn wrap<L: Lanes<4>>(d: L, p: &Period<L>) -> L {
+    let up = d.lt(p.neg_half).select(d + p.len, d);
+    d.gt(p.half).select(d - p.len, up)
+}
+
+/// Lanes from `v[j..j + 4]`.
+///
+/// # Safety
+/// `j + 4 <= v.len()` (`v` is padded by [`PAD`] and `j` is a particle's
+/// index).
+#[inline(always)]
+unsafe fn group<L: Lanes<4>>(v: &[f64], j: usize) -> L {
+    debug_assert!(j + 4 <= v.len());
+    // SAFETY: four elements from j are in `v` (the caller's promise)
+    L::from_array(unsafe { v.as_ptr().add(j).cast::<[f64; 4]>().read_unaligned() })
 }
 
 impl Cells<'_> {
@@ -160,27 +220,28 @@ impl Cells<'_> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn pairs_avx2(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
-        self.pairs_body(c0, c1, out);
+        self.pairs_body::<crate::law::lanes::Avx2>(c0, c1, out);
     }
 
     /// The pairs of cells `c0..c1` with the widest distance tests this CPU
-    /// runs (see [`Self::pairs_body`]).
-    fn pairs(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
+    /// runs (see [`Self::pairs_body`]), or portable lanes along
+    /// [`Search::Portable`].
+    fn pairs(&self, path: Search, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if path != Search::Portable && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2
             return unsafe { self.pairs_avx2(c0, c1, out) };
         }
-        self.pairs_body(c0, c1, out);
+        self.pairs_body::<crate::law::lanes::Portable>(c0, c1, out);
     }
 
     /// Appends the pairs of cells `c0..c1` (linear index, x fastest) to `out`,
     /// cell by cell. Within a cell the order depends on the path (inner
     /// cells of sorted particles go by rows); nothing downstream depends on
     /// it: the simulation sorts its slots by P and the id of I, and visits
-    /// contacts by id.
+    /// contacts by id. `L`: the lanes of the distance tests of inner cells.
     #[inline(always)]
-    fn pairs_body(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
+    fn pairs_body<L: Lanes<4>>(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
         let (grid, start) = (self.grid, self.start);
         let [nx, ny, nz] = grid.n;
         // Cells one away from every face of the grid have their 27 neighbours
@@ -208,16 +269,25 @@ impl Cells<'_> {
         // two cells, under half the period. With particles in cell order the
         // members of a cell are a run of indices.
         let straight = self.in_cell_order && (0..3).all(|k| !grid.periodic[k] || grid.n[k] >= 5);
+        // the minimum image in lanes (no closure: lane operations must be
+        // inlined into the caller's target features)
+        let (len, half) = self.img.parts();
+        let per = [
+            Period::<L>::new(len.x, half.x),
+            Period::<L>::new(len.y, half.y),
+            Period::<L>::new(len.z, half.z),
+        ];
         let (mut cx, mut cy, mut cz) = (c0 % nx, (c0 / nx) % ny, c0 / (nx * ny));
         for c in c0..c1 {
             if start[c] != start[c + 1] {
-                if inner(cx, nx) && inner(cy, ny) && inner(cz, nz) {
-                    if straight {
-                        self.cell_rows(c, nx, nx * ny, out);
-                    } else {
-                        for &off in offsets {
-                            self.cell_pair(c, (c as isize + off) as usize, out);
-                        }
+                let inside = inner(cx, nx) && inner(cy, ny) && inner(cz, nz);
+                if inside && straight {
+                    self.cell_rows::<L>(&per, c, nx, nx * ny, out);
+                } else if self.in_cell_order {
+                    self.cell_runs::<L>(&per, c, [cx, cy, cz], out);
+                } else if inside {
+                    for &off in offsets {
+                        self.cell_pair(c, (c as isize + off) as usize, out);
                     }
                 } else {
                     let (zs, mz) = grid.axis_neighbours(2, cz);
@@ -253,7 +323,14 @@ impl Cells<'_> {
     /// stored in cell order these are five runs of consecutive indices, and
     /// around an inner cell no difference needs the minimum image.
     #[inline(always)]
-    fn cell_rows(&self, c: usize, nx: usize, nxy: usize, out: &mut Vec<[u32; 2]>) {
+    fn cell_rows<L: Lanes<4>>(
+        &self,
+        per: &[Period<L>; 3],
+        c: usize,
+        nx: usize,
+        nxy: usize,
+        out: &mut Vec<[u32; 2]>,
+    ) {
         let start = self.start;
         let (pos, radius, kind) = (self.pos, self.radius, self.kind);
         let row = |d: usize| start[d - 1] as usize..start[d + 2] as usize;
@@ -266,20 +343,65 @@ impl Cells<'_> {
         let own_end = start[c + 2] as usize;
         for a in start[c] as usize..start[c + 1] as usize {
             let (xa, ra, fa) = (pos[a], radius[a], kind[a] == Kind::Fixed);
-            self.run_pairs(a, xa, ra, fa, a + 1..own_end, out);
+            self.run_pairs::<L, false>(per, a, xa, ra, fa, a + 1..own_end, out);
             for r in &rows {
-                self.run_pairs(a, xa, ra, fa, r.clone(), out);
+                self.run_pairs::<L, false>(per, a, xa, ra, fa, r.clone(), out);
+            }
+        }
+    }
+
+    /// The pairs of the particles of cell `c` (at coordinates `cc`) with the
+    /// particles after them in its distinct neighbour cells from c on, for
+    /// particles in cell order (the cells before c hold only lower indices):
+    /// each cell's particles are a run of indices, tested with the minimum
+    /// image. For the cells [`Self::cell_rows`] does not take: those at a
+    /// face of the grid, and all when a periodic axis has fewer than 5 cells.
+    #[inline(always)]
+    fn cell_runs<L: Lanes<4>>(
+        &self,
+        per: &[Period<L>; 3],
+        c: usize,
+        cc: [usize; 3],
+        out: &mut Vec<[u32; 2]>,
+    ) {
+        let (grid, start) = (self.grid, self.start);
+        let (zs, mz) = grid.axis_neighbours(2, cc[2]);
+        let (ys, my) = grid.axis_neighbours(1, cc[1]);
+        let (xs, mx) = grid.axis_neighbours(0, cc[0]);
+        let mut runs = [(0usize, 0usize); 27];
+        let mut nr = 0;
+        for &oz in &zs[..mz] {
+            for &oy in &ys[..my] {
+                for &ox in &xs[..mx] {
+                    let d = grid.index([ox, oy, oz]);
+                    if d > c && start[d] != start[d + 1] {
+                        runs[nr] = (start[d] as usize, start[d + 1] as usize);
+                        nr += 1;
+                    }
+                }
+            }
+        }
+        let (pos, radius, kind) = (self.pos, self.radius, self.kind);
+        let own_end = start[c + 1] as usize;
+        for a in start[c] as usize..own_end {
+            let (xa, ra, fa) = (pos[a], radius[a], kind[a] == Kind::Fixed);
+            self.run_pairs::<L, true>(per, a, xa, ra, fa, a + 1..own_end, out);
+            for &(lo, hi) in &runs[..nr] {
+                self.run_pairs::<L, true>(per, a, xa, ra, fa, lo..hi, out);
             }
         }
     }
 
     /// Appends the pairs of particle `a` with the particles `run` (all after
-    /// it, no minimum image needed): the tests of [`Self::cell_pair`], the
-    /// distances of a block of candidates first (a loop without branches,
-    /// over the coordinate arrays), then the pairs of its hits.
+    /// it; with `WRAP` the differences take the minimum image, else they need
+    /// none): the tests of [`Self::cell_pair`], four candidates at a time in
+    /// lanes (the same operations per lane: the same pairs), the lanes past
+    /// the run's end masked off, then the pairs of the hits.
     #[inline(always)]
-    fn run_pairs(
+    #[allow(clippy::too_many_arguments)]
+    fn run_pairs<L: Lanes<4>, const WRAP: bool>(
         &self,
+        per: &[Period<L>; 3],
         a: usize,
         xa: DVec3,
         ra: f64,
@@ -287,39 +409,50 @@ impl Cells<'_> {
         run: std::ops::Range<usize>,
         out: &mut Vec<[u32; 2]>,
     ) {
-        const BLOCK: usize = 64;
-        let (radius, kind, id) = (self.radius, self.kind, self.id);
-        let [xs, ys, zs] = self.xyz;
-        let skin = self.skin;
+        let (kind, id) = (self.kind, self.id);
+        let [xs, ys, zs, rs] = self.xyzr;
+        let (x4, y4, z4) = (L::splat(xa.x), L::splat(xa.y), L::splat(xa.z));
+        let (r4, s4) = (L::splat(ra), L::splat(self.skin));
         let ida = id[a];
-        let mut lo = run.start;
-        while lo < run.end {
-            let hi = (lo + BLOCK).min(run.end);
-            let mut hit = [0u8; BLOCK];
-            let (bx, by, bz, br) = (&xs[lo..hi], &ys[lo..hi], &zs[lo..hi], &radius[lo..hi]);
-            for (j, h) in hit[..hi - lo].iter_mut().enumerate() {
-                // the same operations as `(xa - x_b).length_squared()`
-                let (dx, dy, dz) = (xa.x - bx[j], xa.y - by[j], xa.z - bz[j]);
-                let cut = ra + br[j] + skin;
-                *h = u8::from(dx * dx + dy * dy + dz * dz < cut * cut);
+        debug_assert!(run.end <= xs.len() - PAD);
+        let mut j = run.start;
+        while j < run.end {
+            // the same operations as `(xa - x_b).length_squared()` and
+            // `ra + r_b + skin`
+            // SAFETY: j is a particle's index (below run.end), and the
+            // arrays hold PAD elements more than the particles
+            let (bx, by, bz, br) = unsafe {
+                (
+                    group::<L>(xs, j),
+                    group::<L>(ys, j),
+                    group::<L>(zs, j),
+                    group::<L>(rs, j),
+                )
+            };
+            let (mut dx, mut dy, mut dz) = (x4 - bx, y4 - by, z4 - bz);
+            if WRAP {
+                // `MinImage::apply`, lane by lane
+                dx = wrap(dx, &per[0]);
+                dy = wrap(dy, &per[1]);
+                dz = wrap(dz, &per[2]);
             }
-            // eight candidates per word; the hits are few
-            for (w, word) in hit.chunks_exact(8).enumerate() {
-                let mut bits = u64::from_le_bytes(word.try_into().expect("8 bytes"));
-                while bits != 0 {
-                    let b = lo + 8 * w + (bits.trailing_zeros() / 8) as usize;
-                    bits &= bits - 1;
-                    if fa && kind[b] == Kind::Fixed {
-                        continue;
-                    }
-                    out.push(if ida < id[b] {
-                        [a as u32, b as u32]
-                    } else {
-                        [b as u32, a as u32]
-                    });
+            let cut = r4 + br + s4;
+            let left = run.end - j;
+            let valid = if left >= 4 { 0b1111 } else { (1 << left) - 1 };
+            let mut bits = (dx * dx + dy * dy + dz * dz).lt(cut * cut).bits() & valid;
+            while bits != 0 {
+                let b = j + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if fa && kind[b] == Kind::Fixed {
+                    continue;
                 }
+                out.push(if ida < id[b] {
+                    [a as u32, b as u32]
+                } else {
+                    [b as u32, a as u32]
+                });
             }
-            lo = hi;
+            j += 4;
         }
     }
 
@@ -465,8 +598,9 @@ pub struct NeighborList {
     /// threads then reuse their buffers instead of growing their allocators'
     /// pools at every build).
     slabs: Vec<Vec<[u32; 2]>>,
-    /// The coordinates of the particles as three arrays (scratch of a build).
-    xyz: [Vec<f64>; 3],
+    /// The coordinates and radii of the particles as four padded arrays
+    /// (scratch of a build, see [`Cells::xyzr`]).
+    xyzr: [Vec<f64>; 4],
 }
 
 impl NeighborList {
@@ -492,7 +626,7 @@ impl NeighborList {
     /// the same, in the same order, whatever the pool.
     pub fn build_par(&mut self, p: &Particles, domain: &Domain, pool: Option<&rayon::ThreadPool>) {
         let bins = CellBins::new(p, domain, self.skin);
-        self.build_with(p, domain, &bins, pool, false);
+        self.build_with(p, domain, &bins, pool, Search::Fastest);
     }
 
     /// [`Self::build_par`] from particles already binned with this list's
@@ -505,18 +639,18 @@ impl NeighborList {
         bins: &CellBins,
         pool: Option<&rayon::ThreadPool>,
     ) {
-        self.build_with(p, domain, bins, pool, false);
+        self.build_with(p, domain, bins, pool, Search::Fastest);
     }
 
-    /// [`Self::build_binned`]; `general` takes the general cell loop even for
-    /// particles in cell order (tests: the shortcuts list the same pairs).
+    /// [`Self::build_binned`] along `path` (tests: every path lists the
+    /// same pairs).
     fn build_with(
         &mut self,
         p: &Particles,
         domain: &Domain,
         bins: &CellBins,
         pool: Option<&rayon::ThreadPool>,
-        general: bool,
+        path: Search,
     ) {
         let n = p.len();
         assert_eq!(bins.members.len(), n, "cell bins of another particle set");
@@ -525,15 +659,20 @@ impl NeighborList {
         // Particles stored in cell order (spatial sorting): a cell before c
         // holds only lower indices, so it contributes no pair (b > a) to c and
         // is skipped; the pairs are the same as without the skip.
-        let in_cell_order = !general && bins.in_cell_order;
+        let in_cell_order = path != Search::General && bins.in_cell_order;
         let (start, members) = (&bins.start[..], &bins.members[..]);
-        for (k, v) in self.xyz.iter_mut().enumerate() {
+        for (k, v) in self.xyzr.iter_mut().enumerate() {
             v.clear();
             if in_cell_order {
-                v.extend(p.pos.iter().map(|x| x[k]));
+                if k < 3 {
+                    v.extend(p.pos.iter().map(|x| x[k]));
+                } else {
+                    v.extend_from_slice(&p.radius);
+                }
+                v.resize(n + PAD, 0.0);
             }
         }
-        let [xs, ys, zs] = &self.xyz;
+        let [xs, ys, zs, rs] = &self.xyzr;
         let cells = Cells {
             grid,
             start,
@@ -545,17 +684,27 @@ impl NeighborList {
             id: &p.id[..n],
             img: domain.image(),
             skin: self.skin,
-            xyz: [xs, ys, zs],
+            xyzr: [xs, ys, zs, rs],
         };
         self.pairs.clear();
         let slabs = if pool.is_some() { 16 } else { 1 };
         if let (Some(pool), true) = (pool, slabs > 1 && ncell >= 2 * slabs) {
             use rayon::prelude::*;
             self.slabs.resize_with(slabs, Vec::new);
+            // slabs of about equal particle counts (a pour's upper cells are
+            // empty); the first cell of slab s is the first whose particles
+            // start at or after s / slabs of them
+            let first = |s: usize| {
+                if s == slabs {
+                    ncell
+                } else {
+                    start[..ncell].partition_point(|&k| (k as usize) * slabs < n * s)
+                }
+            };
             pool.install(|| {
                 self.slabs.par_iter_mut().enumerate().for_each(|(s, v)| {
                     v.clear();
-                    cells.pairs(ncell * s / slabs, ncell * (s + 1) / slabs, v);
+                    cells.pairs(path, first(s), first(s + 1), v);
                 })
             });
             self.pairs
@@ -564,7 +713,7 @@ impl NeighborList {
                 self.pairs.extend_from_slice(v);
             }
         } else {
-            cells.pairs(0, ncell, &mut self.pairs);
+            cells.pairs(path, 0, ncell, &mut self.pairs);
         }
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&p.pos);
@@ -576,7 +725,7 @@ impl NeighborList {
         self.pairs.capacity() * 8
             + self.x_ref.capacity() * std::mem::size_of::<DVec3>()
             + self.slabs.iter().map(|v| v.capacity() * 8).sum::<usize>()
-            + self.xyz.iter().map(|v| v.capacity() * 8).sum::<usize>()
+            + self.xyzr.iter().map(|v| v.capacity() * 8).sum::<usize>()
     }
 
     /// Positions at the last build (empty before the first).
@@ -630,18 +779,35 @@ mod tests {
             let (p, domain) = sorted_cloud(3000, ly);
             let mut fast = NeighborList::new(0.2);
             fast.build(&p, &domain);
-            let mut general = NeighborList::new(0.2);
             let bins = CellBins::new(&p, &domain, 0.2);
-            general.build_with(&p, &domain, &bins, None, true);
+            let along = |path: Search, pool: Option<&rayon::ThreadPool>| {
+                let mut l = NeighborList::new(0.2);
+                l.build_with(&p, &domain, &bins, pool, path);
+                l.pairs
+            };
+            let general = along(Search::General, None);
             assert!(fast.pairs.len() > 3000, "{} pairs", fast.pairs.len());
             // the same pairs (the order is free: slots are sorted after the build)
-            let set = |l: &NeighborList| {
-                let mut v = l.pairs.clone();
+            let set = |l: &[[u32; 2]]| {
+                let mut v = l.to_vec();
                 v.sort_unstable();
                 v
             };
-            assert_eq!(set(&fast), set(&general), "ly = {ly}");
-            assert_eq!(fast.pairs.len(), general.pairs.len());
+            assert_eq!(set(&fast.pairs), set(&general), "ly = {ly}");
+            assert_eq!(fast.pairs.len(), general.len());
+            // portable lanes: the same pairs in the same order; and over
+            // slabs in a pool, the same order again
+            assert_eq!(along(Search::Portable, None), fast.pairs, "ly = {ly}");
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(3)
+                .build()
+                .unwrap();
+            assert_eq!(along(Search::Fastest, Some(&pool)), fast.pairs, "ly = {ly}");
+            assert_eq!(
+                along(Search::Portable, Some(&pool)),
+                fast.pairs,
+                "ly = {ly}"
+            );
             // and every pair is a real candidate: no fixed-fixed, gap below the skin
             let img = domain.image();
             for &[a, b] in &fast.pairs {

@@ -155,7 +155,6 @@ pub trait Mask<F>: Copy {
 pub use avx::F as Avx2;
 #[cfg(target_arch = "x86_64")]
 pub use avx512::F as Avx512;
-#[cfg(not(target_arch = "x86_64"))]
 pub use portable::F as Portable;
 
 /// Lanes in AVX registers (x86_64), 4 per register. Every function here may
@@ -601,8 +600,8 @@ mod avx512 {
     }
 }
 
-/// Lanes as plain arrays (other targets; the compiler vectorizes what it can).
-#[cfg(not(target_arch = "x86_64"))]
+/// Lanes as plain arrays (the lane kernel on other targets, and the pair
+/// search on x86_64 CPUs without AVX2; the compiler vectorizes what it can).
 mod portable {
     use super::{Lane, Lanes, Mask, V};
 
@@ -688,11 +687,11 @@ mod portable {
         }
         #[inline(always)]
         unsafe fn store3(v: V<F>, dst: [*mut f64; W], n: usize) {
-            for l in 0..n.min(W) {
+            for (l, &d) in dst.iter().enumerate().take(n) {
                 unsafe {
-                    *dst[l] = v.x.0[l];
-                    *dst[l].add(1) = v.y.0[l];
-                    *dst[l].add(2) = v.z.0[l];
+                    *d = v.x.0[l];
+                    *d.add(1) = v.y.0[l];
+                    *d.add(2) = v.z.0[l];
                 }
             }
         }
