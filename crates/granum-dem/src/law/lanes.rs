@@ -980,23 +980,27 @@ pub fn evaluate<F: Lane>(
     (force, couple)
 }
 
-#[cfg(all(test, target_arch = "x86_64"))]
+#[cfg(test)]
 mod tests {
-    use super::{evaluate, Avx2, HistLanes, KinLanes, Lanes, V};
+    #[cfg(target_arch = "x86_64")]
+    use super::Avx2;
+    use super::{evaluate, HistLanes, KinLanes, Lanes, Portable, V};
     use crate::law::{self, ContactKinematics, History};
     use crate::species::ContactParams;
     use glam::DVec3;
 
     /// Lane l of a vector of lanes.
-    fn lane(v: V<Avx2>, l: usize) -> DVec3 {
+    #[inline(always)]
+    fn lane<L: Lanes<4>>(v: V<L>, l: usize) -> DVec3 {
         DVec3::new(v.x.to_array()[l], v.y.to_array()[l], v.z.to_array()[l])
     }
 
-    fn lanes(v: [DVec3; 4]) -> V<Avx2> {
+    #[inline(always)]
+    fn lanes<L: Lanes<4>>(v: [DVec3; 4]) -> V<L> {
         V {
-            x: Avx2::from_array(v.map(|u| u.x)),
-            y: Avx2::from_array(v.map(|u| u.y)),
-            z: Avx2::from_array(v.map(|u| u.z)),
+            x: L::from_array([v[0].x, v[1].x, v[2].x, v[3].x]),
+            y: L::from_array([v[0].y, v[1].y, v[2].y, v[3].y]),
+            z: L::from_array([v[0].z, v[1].z, v[2].z, v[3].z]),
         }
     }
 
@@ -1004,10 +1008,11 @@ mod tests {
         v.to_array().map(f64::to_bits)
     }
 
-    /// Four contacts through the 4-lane law against the scalar law, bit for
-    /// bit. `slip[l]` loads lane l's springs far beyond the Coulomb limit.
-    #[target_feature(enable = "avx2")]
-    unsafe fn four_contacts_match(slip: [bool; 4], nan: bool) {
+    /// Four contacts through the 4-lane law in lanes `L` against the scalar
+    /// law, bit for bit. `slip[l]` loads lane l's springs far beyond the
+    /// Coulomb limit.
+    #[inline(always)]
+    fn four_contacts_match<L: Lanes<4>>(slip: [bool; 4], nan: bool) {
         let p = ContactParams::study(2000.0, 2.5, 0.5, 0.3, 0.2);
         let dt = 1e-3;
         let kin: [ContactKinematics; 4] = std::array::from_fn(|l| {
@@ -1041,19 +1046,19 @@ mod tests {
             }
         });
         let kl = KinLanes {
-            n: lanes(kin.map(|k| k.n)),
-            r_pi: Avx2::from_array(kin.map(|k| k.r_pi)),
-            delta: Avx2::from_array(kin.map(|k| k.delta)),
-            d_eff: Avx2::from_array(kin.map(|k| k.d_eff)),
-            v_n: Avx2::from_array(kin.map(|k| k.v_n)),
-            v_t: lanes(kin.map(|k| k.v_t)),
-            dv: lanes(kin.map(|k| k.dv)),
-            w_rel: lanes(kin.map(|k| k.w_rel)),
+            n: lanes::<L>(kin.map(|k| k.n)),
+            r_pi: L::from_array(kin.map(|k| k.r_pi)),
+            delta: L::from_array(kin.map(|k| k.delta)),
+            d_eff: L::from_array(kin.map(|k| k.d_eff)),
+            v_n: L::from_array(kin.map(|k| k.v_n)),
+            v_t: lanes::<L>(kin.map(|k| k.v_t)),
+            dv: lanes::<L>(kin.map(|k| k.dv)),
+            w_rel: lanes::<L>(kin.map(|k| k.w_rel)),
         };
         let mut hl = HistLanes {
-            sliding: lanes(hist.map(|h| h.sliding)),
-            rolling: lanes(hist.map(|h| h.rolling)),
-            torsion: lanes(hist.map(|h| h.torsion)),
+            sliding: lanes::<L>(hist.map(|h| h.sliding)),
+            rolling: lanes::<L>(hist.map(|h| h.rolling)),
+            torsion: lanes::<L>(hist.map(|h| h.torsion)),
         };
         let (force, couple) = evaluate(&p, &kl, &mut hl, dt);
         for l in 0..4 {
@@ -1095,24 +1100,41 @@ mod tests {
         }
     }
 
-    /// The Coulomb step skips the slip where every lane sticks: batches that
-    /// all stick, that all slip, and that mix (each lane in turn slipping),
-    /// one with a NaN lane, give the scalar law's bits.
-    #[test]
-    fn sticking_and_slipping_batches_match_the_scalar_law() {
-        if !is_x86_feature_detected!("avx2") {
-            eprintln!("no AVX2 on this CPU: nothing to compare");
-            return;
-        }
+    /// [`four_contacts_match`] in AVX2 lanes.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn four_contacts_match_avx2(slip: [bool; 4], nan: bool) {
+        four_contacts_match::<Avx2>(slip, nan)
+    }
+
+    /// Batches that all stick, that all slip, and that mix (each lane in
+    /// turn slipping), and one with a NaN lane.
+    fn cases() -> Vec<([bool; 4], bool)> {
         let mut cases = vec![([false; 4], false), ([true; 4], false), ([false; 4], true)];
         for l in 0..4 {
             let mut s = [false; 4];
             s[l] = true;
             cases.push((s, false));
         }
-        for (slip, nan) in cases {
-            // SAFETY: the CPU has AVX2
-            unsafe { four_contacts_match(slip, nan) };
+        cases
+    }
+
+    /// The Coulomb step skips the slip where every lane sticks: every case
+    /// gives the scalar law's bits, in AVX2 lanes where the CPU has them and
+    /// in the portable lanes (the kernel of other targets) everywhere.
+    #[test]
+    fn sticking_and_slipping_batches_match_the_scalar_law() {
+        for (slip, nan) in cases() {
+            four_contacts_match::<Portable>(slip, nan);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if is_x86_feature_detected!("avx2") {
+            for (slip, nan) in cases() {
+                // SAFETY: the CPU has AVX2
+                unsafe { four_contacts_match_avx2(slip, nan) };
+            }
+        } else {
+            eprintln!("no AVX2 on this CPU: the portable lanes only");
         }
     }
 }
