@@ -70,8 +70,9 @@ impl Simulation {
         }
         let species = self.species();
         let walls = self.walls();
-        let mut terms: Vec<(u64, [f64; 4])> = Vec::new();
-        self.for_each_contact(|c| {
+        // each contact's sort key, energies, overlap and overlap ratio (in
+        // parallel with several threads; then summed in key order below)
+        let terms = self.map_contacts(|c| {
             let (par, rmin, key) = match c.partner {
                 ContactPartner::Particle(i) => (
                     species.get(p.species[c.p], p.species[i]),
@@ -84,21 +85,47 @@ impl Simulation {
                     ((p.id[c.p] as u64) << 32) | (u32::MAX - w as u32) as u64,
                 ),
             };
-            d.contacts += 1;
-            terms.push((
+            (
                 key,
+                matches!(c.partner, ContactPartner::Wall(_)),
                 [
                     0.5 * par.k_n * c.delta * c.delta,
                     0.5 * par.k_s * c.history.sliding.length_squared(),
                     0.5 * par.k_r * c.history.rolling.length_squared(),
                     0.5 * par.k_t * c.history.torsion.length_squared(),
                 ],
-            ));
-            d.max_overlap = d.max_overlap.max(c.delta);
-            d.max_overlap_ratio = d.max_overlap_ratio.max(c.delta / rmin);
+                c.delta,
+                c.delta / rmin,
+            )
         });
-        terms.sort_unstable_by_key(|t| t.0);
-        for (_, e) in &terms {
+        // the sums run in key order: the pairs come first, already in it (by
+        // the id of P, then of I), the wall contacts after them; so the few
+        // wall terms are sorted and merged in
+        let mut pairs: Vec<(u64, [f64; 4])> = Vec::with_capacity(terms.len());
+        let mut walls: Vec<(u64, [f64; 4])> = Vec::new();
+        for (key, wall, e, delta, ratio) in terms {
+            d.contacts += 1;
+            d.max_overlap = d.max_overlap.max(delta);
+            d.max_overlap_ratio = d.max_overlap_ratio.max(ratio);
+            if wall {
+                walls.push((key, e));
+            } else {
+                pairs.push((key, e));
+            }
+        }
+        if !pairs.is_sorted_by_key(|t| t.0) {
+            pairs.sort_unstable_by_key(|t| t.0);
+        }
+        walls.sort_unstable_by_key(|t| t.0);
+        let (mut i, mut j) = (0, 0);
+        while i < pairs.len() || j < walls.len() {
+            let e = if j == walls.len() || (i < pairs.len() && pairs[i].0 <= walls[j].0) {
+                i += 1;
+                pairs[i - 1].1
+            } else {
+                j += 1;
+                walls[j - 1].1
+            };
             d.e_el_normal += e[0];
             d.e_el_sliding += e[1];
             d.e_el_rolling += e[2];

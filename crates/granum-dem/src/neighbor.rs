@@ -239,7 +239,8 @@ impl Cells<'_> {
     /// cell by cell. Within a cell the order depends on the path (inner
     /// cells of sorted particles go by rows); nothing downstream depends on
     /// it: the simulation sorts its slots by P and the id of I, and visits
-    /// contacts by id. `L`: the lanes of the distance tests of inner cells.
+    /// contacts by id. `L`: the lanes of the distance tests of particles in
+    /// cell order (their cells' members are runs of indices).
     #[inline(always)]
     fn pairs_body<L: Lanes<4>>(&self, c0: usize, c1: usize, out: &mut Vec<[u32; 2]>) {
         let (grid, start) = (self.grid, self.start);

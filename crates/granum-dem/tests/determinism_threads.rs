@@ -82,6 +82,52 @@ fn run(state: &SimState, threads: usize, spatial_sort: bool) -> (Snapshot, Simul
     ((particle_bits(&s), spring_bits(&s)), s)
 }
 
+/// The bits of every field of the diagnostics but time and step.
+fn diagnostics_bits(s: &Simulation) -> Vec<u64> {
+    let d = s.diagnostics();
+    let mut v: Vec<u64> = [
+        d.e_kin_trans,
+        d.e_kin_rot,
+        d.e_el_normal,
+        d.e_el_sliding,
+        d.e_el_rolling,
+        d.e_el_torsion,
+        d.contacts_per_particle,
+        d.max_overlap,
+        d.max_overlap_ratio,
+    ]
+    .map(f64::to_bits)
+    .to_vec();
+    v.push(d.contacts as u64);
+    v
+}
+
+/// A contact by the ids of its bodies (a wall by its index), with the bits
+/// of its force on P, overlap and sliding spring.
+type ViewBits = (u32, Option<u32>, Option<usize>, [u64; 3], u64, [u64; 3]);
+
+fn view_bits(s: &Simulation, c: &ContactView) -> ViewBits {
+    let id = &s.particles().id;
+    let (i, w) = match c.partner {
+        ContactPartner::Particle(i) => (Some(id[i]), None),
+        ContactPartner::Wall(w) => (None, Some(w)),
+    };
+    (
+        id[c.p],
+        i,
+        w,
+        bits(c.force_on_p),
+        c.delta.to_bits(),
+        bits(c.history.sliding),
+    )
+}
+
+fn contact_bits(s: &Simulation) -> Vec<ViewBits> {
+    let mut v = Vec::new();
+    s.for_each_contact(|c| v.push(view_bits(s, &c)));
+    v
+}
+
 #[test]
 fn bit_identical_for_1_2_4_threads_and_spatial_sort() {
     let (state, settled) = settled();
@@ -122,7 +168,24 @@ fn bit_identical_for_1_2_4_threads_and_spatial_sort() {
     let p = s.particles();
     assert!((0..p.len()).any(|k| p.kind[k] == Kind::Fixed && p.pos[k].x < 0.5));
     for (threads, spatial_sort) in [(2, true), (4, true), (1, false), (4, false)] {
-        let (other, _) = run(&state, threads, spatial_sort);
+        let (other, o) = run(&state, threads, spatial_sort);
+        // the diagnostics (energies summed in key order, their contact terms
+        // computed in parallel with several threads) and every contact in
+        // the order of for_each_contact, through map_contacts too
+        assert!(
+            diagnostics_bits(&o) == diagnostics_bits(&s),
+            "diagnostics differ: {threads} threads, spatial_sort {spatial_sort}"
+        );
+        let mut each = Vec::new();
+        o.for_each_contact(|c| each.push(view_bits(&o, &c)));
+        assert!(
+            o.map_contacts(|c| view_bits(&o, &c)) == each,
+            "map_contacts differs from for_each_contact: {threads} threads"
+        );
+        assert!(
+            each == contact_bits(&s),
+            "contacts differ: {threads} threads, spatial_sort {spatial_sort}"
+        );
         assert!(
             other.0 == reference.0,
             "particles differ: {threads} threads, spatial_sort {spatial_sort}"

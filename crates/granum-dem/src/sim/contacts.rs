@@ -91,35 +91,80 @@ impl Simulation {
     /// returned an error before its last step they may be older than the
     /// forces and torques shown beside them.
     pub fn for_each_contact(&self, mut f: impl FnMut(ContactView)) {
-        let p = &self.particles;
         let img = self.cfg.domain.image();
         let order = self.order_by_id();
         for k in self.slots_in(&order) {
-            if !self.touching[k] {
-                continue;
+            if self.touching[k] {
+                f(self.pair_view(k, &img));
             }
-            let [a, b] = self.pairs[k];
-            let (a, b) = (a as usize, b as usize);
-            let [pp, pi] = self.place[k];
-            let (o, oi) = (&self.gath[pp as usize], &self.gath[pi as usize]);
-            let branch = img.apply(p.pos[a] - p.pos[b]);
-            let r = branch.length();
-            let n = branch / r;
-            let delta = p.radius[a] + p.radius[b] - r;
-            f(ContactView {
-                p: a,
-                partner: ContactPartner::Particle(b),
-                force_on_p: o.f,
-                couple_on_p: self.couple.get(k).copied().unwrap_or(DVec3::ZERO),
-                torque_on_p: o.t,
-                torque_on_i: oi.t,
-                normal: n,
-                branch,
-                contact_point: p.pos[a] - (p.radius[a] - 0.5 * delta) * n,
-                delta,
-                history: self.springs.get(k),
-            });
         }
+        self.wall_contacts(&order, f);
+    }
+
+    /// `f` of every active contact, in the order of
+    /// [`Self::for_each_contact`]. With several threads the pairs' views and
+    /// `f` are computed in parallel, over runs of particles in id order
+    /// (concatenated in order: the same values, in the same order, whatever
+    /// the thread count).
+    pub fn map_contacts<T: Send>(&self, f: impl Fn(ContactView) -> T + Sync) -> Vec<T> {
+        /// Particles (in id order) per parallel work item.
+        const RUN: usize = 1024;
+        let img = self.cfg.domain.image();
+        let order = self.order_by_id();
+        let pairs_of = |run: &[u32]| -> Vec<T> {
+            self.slots_in(run)
+                .filter(|&k| self.touching[k])
+                .map(|k| f(self.pair_view(k, &img)))
+                .collect()
+        };
+        let mut out: Vec<T> = match self.pool.as_deref() {
+            Some(pool) if order.len() > RUN => {
+                use rayon::prelude::*;
+                let runs: Vec<Vec<T>> =
+                    pool.install(|| order.par_chunks(RUN).map(pairs_of).collect());
+                let mut out = Vec::with_capacity(runs.iter().map(Vec::len).sum());
+                for r in runs {
+                    out.extend(r);
+                }
+                out
+            }
+            _ => pairs_of(&order),
+        };
+        self.wall_contacts(&order, |c| out.push(f(c)));
+        out
+    }
+
+    /// The view of the contact in slot `k` (a touching pair).
+    #[inline]
+    fn pair_view(&self, k: usize, img: &crate::domain::MinImage) -> ContactView {
+        let p = &self.particles;
+        let [a, b] = self.pairs[k];
+        let (a, b) = (a as usize, b as usize);
+        let [pp, pi] = self.place[k];
+        let (o, oi) = (&self.gath[pp as usize], &self.gath[pi as usize]);
+        let branch = img.apply(p.pos[a] - p.pos[b]);
+        let r = branch.length();
+        let n = branch / r;
+        let delta = p.radius[a] + p.radius[b] - r;
+        ContactView {
+            p: a,
+            partner: ContactPartner::Particle(b),
+            force_on_p: o.f,
+            couple_on_p: self.couple.get(k).copied().unwrap_or(DVec3::ZERO),
+            torque_on_p: o.t,
+            torque_on_i: oi.t,
+            normal: n,
+            branch,
+            contact_point: p.pos[a] - (p.radius[a] - 0.5 * delta) * n,
+            delta,
+            history: self.springs.get(k),
+        }
+    }
+
+    /// Calls `f` for every active wall contact, by the position of its
+    /// particle in `order`, then by wall.
+    fn wall_contacts(&self, order: &[u32], mut f: impl FnMut(ContactView)) {
+        let p = &self.particles;
         let nw = self.walls.len();
         for (a, w) in order
             .iter()
