@@ -101,30 +101,32 @@ impl Simulation {
         // the sums run in key order: the pairs come first, already in it (by
         // the id of P, then of I), the wall contacts after them; so the few
         // wall terms are sorted and merged in
-        let mut pairs: Vec<(u64, [f64; 4])> = Vec::with_capacity(terms.len());
-        let mut walls: Vec<(u64, [f64; 4])> = Vec::new();
+        let mut pair_terms: Vec<(u64, [f64; 4])> = Vec::with_capacity(terms.len());
+        let mut wall_terms: Vec<(u64, [f64; 4])> = Vec::new();
         for (key, wall, e, delta, ratio) in terms {
             d.contacts += 1;
             d.max_overlap = d.max_overlap.max(delta);
             d.max_overlap_ratio = d.max_overlap_ratio.max(ratio);
             if wall {
-                walls.push((key, e));
+                wall_terms.push((key, e));
             } else {
-                pairs.push((key, e));
+                pair_terms.push((key, e));
             }
         }
-        if !pairs.is_sorted_by_key(|t| t.0) {
-            pairs.sort_unstable_by_key(|t| t.0);
+        if !pair_terms.is_sorted_by_key(|t| t.0) {
+            pair_terms.sort_unstable_by_key(|t| t.0);
         }
-        walls.sort_unstable_by_key(|t| t.0);
+        wall_terms.sort_unstable_by_key(|t| t.0);
         let (mut i, mut j) = (0, 0);
-        while i < pairs.len() || j < walls.len() {
-            let e = if j == walls.len() || (i < pairs.len() && pairs[i].0 <= walls[j].0) {
+        while i < pair_terms.len() || j < wall_terms.len() {
+            let e = if j == wall_terms.len()
+                || (i < pair_terms.len() && pair_terms[i].0 <= wall_terms[j].0)
+            {
                 i += 1;
-                pairs[i - 1].1
+                pair_terms[i - 1].1
             } else {
                 j += 1;
-                walls[j - 1].1
+                wall_terms[j - 1].1
             };
             d.e_el_normal += e[0];
             d.e_el_sliding += e[1];
