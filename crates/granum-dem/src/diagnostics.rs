@@ -87,7 +87,6 @@ impl Simulation {
             };
             (
                 key,
-                matches!(c.partner, ContactPartner::Wall(_)),
                 [
                     0.5 * par.k_n * c.delta * c.delta,
                     0.5 * par.k_s * c.history.sliding.length_squared(),
@@ -98,36 +97,17 @@ impl Simulation {
                 c.delta / rmin,
             )
         });
-        // the sums run in key order: the pairs come first, already in it (by
-        // the id of P, then of I), the wall contacts after them; so the few
-        // wall terms are sorted and merged in
-        let mut pair_terms: Vec<(u64, [f64; 4])> = Vec::with_capacity(terms.len());
-        let mut wall_terms: Vec<(u64, [f64; 4])> = Vec::new();
-        for (key, wall, e, delta, ratio) in terms {
-            d.contacts += 1;
-            d.max_overlap = d.max_overlap.max(delta);
-            d.max_overlap_ratio = d.max_overlap_ratio.max(ratio);
-            if wall {
-                wall_terms.push((key, e));
-            } else {
-                pair_terms.push((key, e));
-            }
-        }
-        if !pair_terms.is_sorted_by_key(|t| t.0) {
-            pair_terms.sort_unstable_by_key(|t| t.0);
-        }
-        wall_terms.sort_unstable_by_key(|t| t.0);
-        let (mut i, mut j) = (0, 0);
-        while i < pair_terms.len() || j < wall_terms.len() {
-            let e = if j == wall_terms.len()
-                || (i < pair_terms.len() && pair_terms[i].0 <= wall_terms[j].0)
-            {
-                i += 1;
-                pair_terms[i - 1].1
-            } else {
-                j += 1;
-                wall_terms[j - 1].1
-            };
+        let mut sums: Vec<(u64, [f64; 4])> = terms
+            .into_iter()
+            .map(|(key, e, delta, ratio)| {
+                d.contacts += 1;
+                d.max_overlap = d.max_overlap.max(delta);
+                d.max_overlap_ratio = d.max_overlap_ratio.max(ratio);
+                (key, e)
+            })
+            .collect();
+        sums.sort_unstable_by_key(|t| t.0);
+        for (_, e) in &sums {
             d.e_el_normal += e[0];
             d.e_el_sliding += e[1];
             d.e_el_rolling += e[2];

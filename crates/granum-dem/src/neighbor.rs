@@ -13,7 +13,7 @@
 //! never listed.
 
 use crate::domain::Domain;
-use crate::law::lanes::{Lanes, Mask};
+use crate::law::lanes::{Lanes, Mask, Period};
 use crate::particles::{Kind, Particles};
 use glam::DVec3;
 
@@ -111,6 +111,27 @@ impl CellGrid {
         (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
     }
 
+    /// The distinct cells around the cell at coordinates `cc` (offsets −1,
+    /// 0, +1 per axis, wrapped on periodic axes; the cell itself included),
+    /// z slowest, and how many there are.
+    #[inline(always)]
+    fn neighbour_cells(&self, cc: [usize; 3]) -> ([usize; 27], usize) {
+        let (zs, mz) = self.axis_neighbours(2, cc[2]);
+        let (ys, my) = self.axis_neighbours(1, cc[1]);
+        let (xs, mx) = self.axis_neighbours(0, cc[0]);
+        let mut out = [0usize; 27];
+        let mut m = 0;
+        for &oz in &zs[..mz] {
+            for &oy in &ys[..my] {
+                for &ox in &xs[..mx] {
+                    out[m] = self.index([ox, oy, oz]);
+                    m += 1;
+                }
+            }
+        }
+        (out, m)
+    }
+
     /// The distinct neighbour coordinates (offsets −1, 0, +1) along axis k.
     #[inline(always)]
     fn axis_neighbours(&self, k: usize, c: usize) -> ([usize; 3], usize) {
@@ -172,33 +193,6 @@ struct Cells<'a> {
 /// the run are masked off).
 const PAD: usize = 4;
 
-/// One axis of the minimum image in lanes: the period, half of it and its
-/// negative (infinite halves on open axes).
-struct Period<L> {
-    len: L,
-    half: L,
-    neg_half: L,
-}
-
-impl<L: Lanes<4>> Period<L> {
-    #[inline(always)]
-    fn new(len: f64, half: f64) -> Self {
-        Period {
-            len: L::splat(len),
-            half: L::splat(half),
-            neg_half: L::splat(-half),
-        }
-    }
-}
-
-/// `d` shifted by a period where it exceeds half a period, as
-/// [`crate::domain::MinImage::apply`] does on one axis (a NaN stays).
-#[inline(always)]
-fn wrap<L: Lanes<4>>(d: L, p: &Period<L>) -> L {
-    let up = d.lt(p.neg_half).select(d + p.len, d);
-    d.gt(p.half).select(d - p.len, up)
-}
-
 /// Lanes from `v[j..j + 4]`.
 ///
 /// # Safety
@@ -247,22 +241,18 @@ impl Cells<'_> {
         let [nx, ny, nz] = grid.n;
         // Cells one away from every face of the grid have their 27 neighbours
         // at fixed offsets, in the loop's order (z, then y, then x, each −1,
-        // 0, +1) and without wrapping or repeats; with particles in cell
-        // order the cells before c drop out, which leaves the offsets >= 0.
+        // 0, +1) and without wrapping or repeats (the general loop's inner
+        // cells; particles in cell order take the runs below).
         let mut offsets = [0isize; 27];
         let mut n_off = 0;
         for dz in -1isize..=1 {
             for dy in -1isize..=1 {
                 for dx in -1isize..=1 {
-                    let off = (dz * ny as isize + dy) * nx as isize + dx;
-                    if !self.in_cell_order || off >= 0 {
-                        offsets[n_off] = off;
-                        n_off += 1;
-                    }
+                    offsets[n_off] = (dz * ny as isize + dy) * nx as isize + dx;
+                    n_off += 1;
                 }
             }
         }
-        let offsets = &offsets[..n_off];
         let inner = |c: usize, n: usize| c >= 1 && c + 1 < n;
         // Around an inner cell no difference needs the minimum image when
         // each periodic axis has at least 5 cells: the particles of inner
@@ -270,14 +260,8 @@ impl Cells<'_> {
         // two cells, under half the period. With particles in cell order the
         // members of a cell are a run of indices.
         let straight = self.in_cell_order && (0..3).all(|k| !grid.periodic[k] || grid.n[k] >= 5);
-        // the minimum image in lanes (no closure: lane operations must be
-        // inlined into the caller's target features)
-        let (len, half) = self.img.parts();
-        let per = [
-            Period::<L>::new(len.x, half.x),
-            Period::<L>::new(len.y, half.y),
-            Period::<L>::new(len.z, half.z),
-        ];
+        // the minimum image of the differences in run_pairs (with WRAP)
+        let per = Period::axes(&self.img);
         let (mut cx, mut cy, mut cz) = (c0 % nx, (c0 / nx) % ny, c0 / (nx * ny));
         for c in c0..c1 {
             if start[c] != start[c + 1] {
@@ -287,22 +271,13 @@ impl Cells<'_> {
                 } else if self.in_cell_order {
                     self.cell_runs::<L>(&per, c, [cx, cy, cz], out);
                 } else if inside {
-                    for &off in offsets {
+                    for &off in &offsets {
                         self.cell_pair(c, (c as isize + off) as usize, out);
                     }
                 } else {
-                    let (zs, mz) = grid.axis_neighbours(2, cz);
-                    let (ys, my) = grid.axis_neighbours(1, cy);
-                    let (xs, mx) = grid.axis_neighbours(0, cx);
-                    for &oz in &zs[..mz] {
-                        for &oy in &ys[..my] {
-                            for &ox in &xs[..mx] {
-                                let d = grid.index([ox, oy, oz]);
-                                if !(self.in_cell_order && d < c) {
-                                    self.cell_pair(c, d, out);
-                                }
-                            }
-                        }
+                    let (cells, m) = grid.neighbour_cells([cx, cy, cz]);
+                    for &d in &cells[..m] {
+                        self.cell_pair(c, d, out);
                     }
                 }
             }
@@ -326,7 +301,7 @@ impl Cells<'_> {
     #[inline(always)]
     fn cell_rows<L: Lanes<4>>(
         &self,
-        per: &[Period<L>; 3],
+        per: &[Period; 3],
         c: usize,
         nx: usize,
         nxy: usize,
@@ -360,26 +335,19 @@ impl Cells<'_> {
     #[inline(always)]
     fn cell_runs<L: Lanes<4>>(
         &self,
-        per: &[Period<L>; 3],
+        per: &[Period; 3],
         c: usize,
         cc: [usize; 3],
         out: &mut Vec<[u32; 2]>,
     ) {
-        let (grid, start) = (self.grid, self.start);
-        let (zs, mz) = grid.axis_neighbours(2, cc[2]);
-        let (ys, my) = grid.axis_neighbours(1, cc[1]);
-        let (xs, mx) = grid.axis_neighbours(0, cc[0]);
+        let start = self.start;
+        let (cells, m) = self.grid.neighbour_cells(cc);
         let mut runs = [(0usize, 0usize); 27];
         let mut nr = 0;
-        for &oz in &zs[..mz] {
-            for &oy in &ys[..my] {
-                for &ox in &xs[..mx] {
-                    let d = grid.index([ox, oy, oz]);
-                    if d > c && start[d] != start[d + 1] {
-                        runs[nr] = (start[d] as usize, start[d + 1] as usize);
-                        nr += 1;
-                    }
-                }
+        for &d in &cells[..m] {
+            if d > c && start[d] != start[d + 1] {
+                runs[nr] = (start[d] as usize, start[d + 1] as usize);
+                nr += 1;
             }
         }
         let (pos, radius, kind) = (self.pos, self.radius, self.kind);
@@ -402,7 +370,7 @@ impl Cells<'_> {
     #[allow(clippy::too_many_arguments)]
     fn run_pairs<L: Lanes<4>, const WRAP: bool>(
         &self,
-        per: &[Period<L>; 3],
+        per: &[Period; 3],
         a: usize,
         xa: DVec3,
         ra: f64,
@@ -433,9 +401,9 @@ impl Cells<'_> {
             let (mut dx, mut dy, mut dz) = (x4 - bx, y4 - by, z4 - bz);
             if WRAP {
                 // `MinImage::apply`, lane by lane
-                dx = wrap(dx, &per[0]);
-                dy = wrap(dy, &per[1]);
-                dz = wrap(dz, &per[2]);
+                dx = per[0].wrap(dx);
+                dy = per[1].wrap(dy);
+                dz = per[2].wrap(dz);
             }
             let cut = r4 + br + s4;
             let left = run.end - j;

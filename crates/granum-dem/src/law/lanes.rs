@@ -157,6 +157,46 @@ pub use avx::F as Avx2;
 pub use avx512::F as Avx512;
 pub use portable::F as Portable;
 
+/// One axis of the minimum image, applied lane by lane as
+/// [`crate::domain::MinImage::apply`] does it: the period and half of it;
+/// an open axis (infinite half period) is left as it is, NaN included.
+#[derive(Clone, Copy)]
+pub struct Period {
+    len: f64,
+    half: f64,
+    open: bool,
+}
+
+impl Period {
+    /// The three axes of a domain's minimum image.
+    #[inline(always)]
+    pub fn axes(img: &crate::domain::MinImage) -> [Period; 3] {
+        let (len, half) = img.parts();
+        let axis = |len: f64, half: f64| Period {
+            len,
+            half,
+            open: half == f64::INFINITY,
+        };
+        [
+            axis(len.x, half.x),
+            axis(len.y, half.y),
+            axis(len.z, half.z),
+        ]
+    }
+
+    /// `d` shifted by a period where it exceeds half a period.
+    #[inline(always)]
+    pub fn wrap<F: Lane>(&self, d: F) -> F {
+        if self.open {
+            return d;
+        }
+        let (len, half) = (F::splat(self.len), F::splat(self.half));
+        let up = d.gt(half);
+        let down = d.lt(-half);
+        up.select(d - len, down.select(d + len, d))
+    }
+}
+
 /// Lanes in AVX registers (x86_64), 4 per register. Every function here may
 /// only run inside a function compiled with `#[target_feature(enable =
 /// "avx2")]` on a CPU that has AVX2 (the engine selects that kernel only

@@ -13,7 +13,7 @@
 use super::kernel::{OutSlots, PairInputs, SideOut};
 use super::springs::SpringsMut;
 use crate::law;
-use crate::law::lanes::{HistLanes, KinLanes, Lanes, Mask, MAX_W, V};
+use crate::law::lanes::{HistLanes, KinLanes, Lanes, Mask, Period, MAX_W, V};
 use glam::DVec3;
 use std::ptr::addr_of_mut;
 
@@ -193,8 +193,7 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
     assert!(par.mu_s == 0.0 || springs.sliding.len() == m);
     assert!(par.mu_r == 0.0 || springs.rolling.len() == m);
     assert!(par.mu_t == 0.0 || springs.torsion.len() == m);
-    let (img_len, img_half) = inp.img.parts();
-    let open = [img_half.x, img_half.y, img_half.z].map(|h| h == f64::INFINITY);
+    let per = Period::axes(&inp.img);
     let mut flag = false;
     let mut buf = Touching {
         slot: [0; BUF],
@@ -232,24 +231,10 @@ fn lanes_range<F: Lanes<W>, const W: usize>(
                 )
             };
             let d = xa - xb;
-            // a function, not a closure: always inlined, so that its lane
-            // operations are compiled with the caller's target features
-            #[inline(always)]
-            fn wrap<F: Lanes<W>, const W: usize>(d: F, len: f64, half: f64, open: bool) -> F {
-                // on an open axis (half period infinite) the wrap returns d
-                // as it is, NaN included, so it is skipped
-                if open {
-                    return d;
-                }
-                let (len, half) = (F::splat(len), F::splat(half));
-                let up = d.gt(half);
-                let down = d.lt(-half);
-                up.select(d - len, down.select(d + len, d))
-            }
             let branch = V {
-                x: wrap(d.x, img_len.x, img_half.x, open[0]),
-                y: wrap(d.y, img_len.y, img_half.y, open[1]),
-                z: wrap(d.z, img_len.z, img_half.z, open[2]),
+                x: per[0].wrap(d.x),
+                y: per[1].wrap(d.y),
+                z: per[2].wrap(d.z),
             };
             let r2 = branch.length_squared();
             let sum = ra + rb;
