@@ -128,6 +128,10 @@ pub struct CellSpeed {
     pub seconds: f64,
     /// Contacts per flow particle at the end.
     pub contacts_per_flow_particle: f64,
+    /// Contacts at the end (pair and flat-wall).
+    pub contacts: usize,
+    /// Candidate pairs of the Verlet list at the end (touching or not).
+    pub candidate_pairs: usize,
     /// Shares of the time, %: pair forces, neighbour search, integration.
     pub pair_forces_pct: f64,
     /// Neighbour search, %.
@@ -229,6 +233,8 @@ fn time_engine(
         steps,
         seconds: secs,
         contacts_per_flow_particle: 2.0 * d.contacts as f64 / sim.particles().n_free() as f64,
+        contacts: d.contacts,
+        candidate_pairs: sim.candidate_pairs(),
         pair_forces_pct: share(after.forces, before.forces),
         neighbour_pct: share(after.neighbor, before.neighbor),
         integrate_pct: share(after.integrate, before.integrate),

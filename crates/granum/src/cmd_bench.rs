@@ -91,7 +91,7 @@ fn cell(a: CellBenchArgs) -> Result<()> {
             };
             println!(
             "granum {} threads {} kernel {}: {:.3e} particle-steps/s ({} particles, {} steps, {:.2} s); \
-             contacts per flow particle {:.3}; time: pair forces {:.0}%, neighbour search {:.0}%, \
+             contacts per flow particle {:.3} ({} contacts, {} candidate pairs); time: pair forces {:.0}%, neighbour search {:.0}%, \
              integration {:.0}%, other {:.0}%; {} list builds; peak memory {:.0} bytes/particle",
             what,
             t,
@@ -101,6 +101,8 @@ fn cell(a: CellBenchArgs) -> Result<()> {
             r.steps,
             r.seconds,
             r.contacts_per_flow_particle,
+            r.contacts,
+            r.candidate_pairs,
             r.pair_forces_pct,
             r.neighbour_pct,
             r.integrate_pct,
