@@ -367,13 +367,24 @@ impl CellRun {
     }
 
     /// Takes up to `max_steps` steps; stops early at the end of a stage.
+    ///
+    /// The steps go to the engine in runs that end at the next multiple of
+    /// `check_every` (where the stage's tests are made), at the end of the
+    /// shear or after `max_steps`, whichever comes first: one
+    /// [`Simulation::run`] per run, not one per step, so that the steps
+    /// stay inside the thread pool and only a run's last step stores the
+    /// contacts' couples. The results are those of stepping one by one.
     pub fn advance(&mut self, max_steps: u64) -> Result<Progress, DemError> {
         self.last_steps = 0;
-        for _ in 0..max_steps {
+        while self.last_steps < max_steps {
+            let left = max_steps - self.last_steps;
+            let k = steps_to_check(self.sim.step_count(), self.spec.check_every).min(left);
             match self.stage {
                 Stage::Done => return Ok(Progress::Running),
                 Stage::Shear => {
-                    if self.sim.time() >= self.spec.shear_time - 0.5 * self.spec.dt {
+                    let end = self.spec.shear_time - 0.5 * self.spec.dt;
+                    let k = steps_before(self.sim.time(), self.sim.dt(), end, k);
+                    if k == 0 {
                         self.last_stage_end = (self.sim.time(), self.sim.step_count());
                         self.stage = Stage::Done;
                         return Ok(Progress::StageDone {
@@ -381,21 +392,19 @@ impl CellRun {
                             settled: true,
                         });
                     }
-                    self.sim.step()?;
-                    self.last_steps += 1;
-                    if self.sim.step_count().is_multiple_of(self.spec.check_every) {
+                    self.sim.run(k)?;
+                    self.last_steps += k;
+                    if self.at_check() {
                         self.absorb_trapped()?;
                     }
                 }
                 Stage::Walls | Stage::Fill => {
-                    self.sim.step()?;
-                    self.last_steps += 1;
-                    if self.sim.step_count().is_multiple_of(self.spec.check_every) {
+                    self.sim.run(k)?;
+                    self.last_steps += k;
+                    if self.at_check() {
                         self.check_energy()?;
                     }
-                    if self.sim.step_count().is_multiple_of(self.spec.check_every)
-                        && self.sim.time() >= self.spec.min_settle_time
-                    {
+                    if self.at_check() && self.sim.time() >= self.spec.min_settle_time {
                         let d = self.sim.diagnostics();
                         let settled = d.e_kin_trans < self.spec.settle_ratio * d.e_el();
                         let timeout = self.sim.time() >= self.spec.max_settle_time;
@@ -409,6 +418,12 @@ impl CellRun {
             }
         }
         Ok(Progress::Running)
+    }
+
+    /// Whether the step count is a multiple of `check_every` (the stage's
+    /// tests are due).
+    fn at_check(&self) -> bool {
+        self.sim.step_count().is_multiple_of(self.spec.check_every)
     }
 
     /// Mechanical energy E_kin + E_el + Σ m g z of the free particles, and
@@ -602,6 +617,30 @@ impl CellRun {
             n_fixed,
         }
     }
+}
+
+/// Steps from step `step` to the next multiple of `every` (at least 1;
+/// unbounded when `every` is 0, which has no multiple after step 0).
+fn steps_to_check(step: u64, every: u64) -> u64 {
+    if every == 0 {
+        u64::MAX
+    } else {
+        every - step % every
+    }
+}
+
+/// How many of at most `k` steps of `dt` from time `t` start before `end`:
+/// the shear stage takes a step while its time is below `end`. The time is
+/// summed here as the engine sums it (one `+= dt` per step), so the count is
+/// the one the per-step test would give.
+fn steps_before(t: f64, dt: f64, end: f64, k: u64) -> u64 {
+    let (mut t, mut n) = (t, 0);
+    // a NaN time never reaches the end, as in the per-step test
+    while n < k && matches!(t.partial_cmp(&end), None | Some(std::cmp::Ordering::Less)) {
+        t += dt;
+        n += 1;
+    }
+    n
 }
 
 /// Removes free particles inside the rough walls (centre below z = 0 or
