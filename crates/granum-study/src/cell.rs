@@ -77,6 +77,10 @@ pub struct CellSpec {
     pub threads: usize,
     /// Seed of the random stream (wall particles, pour positions).
     pub seed: u64,
+    /// Keep flow particles that enter the rough wall layer (the reference
+    /// code's drivers delete none); by default they are taken out (see
+    /// [`remove_trapped`]).
+    pub keep_trapped: bool,
 }
 
 impl CellSpec {
@@ -107,6 +111,7 @@ impl CellSpec {
             shear_skin: 0.1,
             threads: 1,
             seed: 1,
+            keep_trapped: false,
         }
     }
 
@@ -394,7 +399,7 @@ impl CellRun {
                     }
                     self.sim.run(k)?;
                     self.last_steps += k;
-                    if self.at_check() {
+                    if self.at_check() && !self.spec.keep_trapped {
                         self.absorb_trapped()?;
                     }
                 }
@@ -479,8 +484,7 @@ impl CellRun {
     fn absorb_trapped(&mut self) -> Result<(), DemError> {
         let hw = 0.5 * self.spec.width;
         let p = self.sim.particles();
-        let any = (0..p.len())
-            .any(|k| p.kind[k] == Kind::Free && (p.pos[k].z < 0.0 || p.pos[k].x.abs() > hw));
+        let any = (0..p.len()).any(|k| p.kind[k] == Kind::Free && in_wall_layer(p.pos[k], hw));
         if !any {
             return Ok(());
         }
@@ -554,7 +558,9 @@ impl CellRun {
             }
             Stage::Fill => {
                 let mut state = self.sim.state();
-                self.removed_from_walls += remove_trapped(&mut state, hw);
+                if !spec.keep_trapped {
+                    self.removed_from_walls += remove_trapped(&mut state, hw);
+                }
                 // the shear stage starts at t = 0 (docs/physics.md §3.5)
                 state.time = 0.0;
                 state.step = 0;
@@ -587,6 +593,8 @@ impl CellRun {
         let mut f_left = 0.0;
         let mut n_free = 0usize;
         let mut n_fixed = 0usize;
+        let mut in_walls = 0usize;
+        let hw = 0.5 * self.spec.width;
         let mut tops: Vec<f64> = Vec::new();
         // sums in id order: identical after a resume (storage order changes)
         for k in self.sim.order_by_id() {
@@ -602,6 +610,7 @@ impl CellRun {
                 }
                 Kind::Free => {
                     n_free += 1;
+                    in_walls += usize::from(in_wall_layer(p.pos[k], hw));
                     tops.push(p.pos[k].z + p.radius[k]);
                 }
             }
@@ -615,6 +624,7 @@ impl CellRun {
             bed_height: bed_height(&mut tops),
             n_free,
             n_fixed,
+            in_walls,
         }
     }
 }
@@ -643,6 +653,11 @@ fn steps_before(t: f64, dt: f64, end: f64, k: u64) -> u64 {
     n
 }
 
+/// Whether a centre lies in the rough wall layer of a cell of half-width `hw`.
+fn in_wall_layer(x: DVec3, hw: f64) -> bool {
+    x.z < 0.0 || x.x.abs() > hw
+}
+
 /// Removes free particles inside the rough walls (centre below z = 0 or
 /// beyond |x| = W/2) and the springs that involve them; returns how many.
 ///
@@ -653,7 +668,7 @@ fn steps_before(t: f64, dt: f64, end: f64, k: u64) -> u64 {
 fn remove_trapped(state: &mut SimState, hw: f64) -> usize {
     let p = &state.particles;
     let trapped: Vec<u32> = (0..p.len())
-        .filter(|&k| p.kind[k] == Kind::Free && (p.pos[k].z < 0.0 || p.pos[k].x.abs() > hw))
+        .filter(|&k| p.kind[k] == Kind::Free && in_wall_layer(p.pos[k], hw))
         .map(|k| p.id[k])
         .collect();
     if trapped.is_empty() {
@@ -688,6 +703,8 @@ pub struct CellObservables {
     pub n_free: usize,
     /// Fixed (wall) particles.
     pub n_fixed: usize,
+    /// Flow particles whose centre is inside the rough wall layer.
+    pub in_walls: usize,
 }
 
 /// Bed height: the 95th percentile of the particle tops (robust against a

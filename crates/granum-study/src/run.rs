@@ -382,6 +382,11 @@ pub struct RunSummary {
     pub n_fixed: usize,
     /// Flow particles removed from the rough wall layer after the fill.
     pub removed_from_walls: usize,
+    /// Flow particles inside the rough wall layer at the end (kept there
+    /// when `stages.keep_trapped` is set; otherwise at most those that
+    /// entered after the last check).
+    #[serde(default)]
+    pub in_walls_at_end: usize,
     /// Bed height at the end (95th percentile of the particle tops), in d.
     pub bed_height: f64,
     /// How each stage ended.
@@ -440,6 +445,7 @@ pub fn cell_spec(s: &Scenario, threads: usize) -> CellSpec {
         shear_skin: 0.1,
         threads,
         seed: s.seed,
+        keep_trapped: s.stages.keep_trapped,
     }
 }
 
@@ -747,6 +753,7 @@ pub fn run_cell(
         n_free: obs.n_free,
         n_fixed: obs.n_fixed,
         removed_from_walls: run.removed_from_walls,
+        in_walls_at_end: obs.in_walls,
         bed_height: obs.bed_height,
         stages: book.stages.clone(),
         resumed: book.resumed,
@@ -816,6 +823,7 @@ fn append_row(path: &Path, run: &CellRun, book: &mut Bookkeeping) -> Result<(), 
         wall_force_y_right: o.wall_force_y_right,
         wall_force_y_left: o.wall_force_y_left,
         bed_height: o.bed_height,
+        in_walls: o.in_walls as u64,
     };
     book.timeseries_len += timeseries::append(path, &row)?;
     Ok(())

@@ -41,6 +41,10 @@ pub struct TimeseriesRow {
     pub wall_force_y_left: f64,
     /// Bed height (95th percentile of the particle tops).
     pub bed_height: f64,
+    /// Flow particles whose centre is inside the rough wall layer (below
+    /// z = 0 or beyond |x| = W/2); files written before this column read 0.
+    #[serde(default)]
+    pub in_walls: u64,
 }
 
 /// Why the time series could not be written or read.
@@ -160,6 +164,7 @@ mod tests {
             wall_force_y_right: -5219.196125757688,
             wall_force_y_left: 5234.788872343279,
             bed_height: 26.202845579298486,
+            in_walls: 3,
         }
     }
 
@@ -181,19 +186,24 @@ mod tests {
         assert_eq!(
             header(),
             "stage,time,e_kin_trans,e_kin_rot,e_el_normal,e_el_sliding,e_el_rolling,\
-             e_el_torsion,contacts,max_overlap,wall_force_y_right,wall_force_y_left,bed_height\n"
+             e_el_torsion,contacts,max_overlap,wall_force_y_right,wall_force_y_left,bed_height,\
+             in_walls\n"
         );
     }
 
     #[test]
     fn the_older_exponent_notation_still_reads() {
+        // and the older header, without `in_walls`
+        let old_header = "stage,time,e_kin_trans,e_kin_rot,e_el_normal,e_el_sliding,e_el_rolling,\
+             e_el_torsion,contacts,max_overlap,wall_force_y_right,wall_force_y_left,bed_height\n";
         let text = format!(
             "{}shear,303.75894514451363,1.8024566838592184e0,2.0162122830181156e-1,6.296600549573417e3,1.9054431949439186e3,0e0,7.575455024930307e2,42257,1.6847395751357863e-1,-5.219196125757688e3,5.234788872343279e3,26.202845579298486\n",
-            header()
+            old_header
         );
         let r = &parse(&text, Path::new("t.csv")).unwrap()[0];
         assert_eq!(r.e_el_normal, 6296.600549573417);
         assert_eq!(r.contacts, 42257);
+        assert_eq!(r.in_walls, 0);
     }
 
     #[test]

@@ -362,3 +362,61 @@ fn bench_cell_from_a_state_takes_another_skin() {
         own.list_builds
     );
 }
+
+/// `stages.keep_trapped`: the particles that the default protocol takes out
+/// of the rough walls stay in the run, and nothing before the shear changes.
+#[test]
+fn keep_trapped_keeps_every_flow_particle() {
+    let removed = smoke(20.0);
+    let mut kept = smoke(20.0);
+    kept.stages.keep_trapped = true;
+    let run = |scn: &Scenario| {
+        let dir = tempfile::tempdir().unwrap();
+        let RunOutcome::Finished(sum) =
+            run_cell(dir.path(), scn, &mut NoSampler, RunOptions::default()).unwrap()
+        else {
+            panic!("run did not finish")
+        };
+        let ts = granum_study::timeseries::read(&dir.path().join("timeseries.csv")).unwrap();
+        (sum, checkpoint_state(dir.path()), ts)
+    };
+    let (a, _, ts_a) = run(&removed);
+    let (b, st, ts_b) = run(&kept);
+    let spec = granum_study::run::cell_spec(&kept, 1);
+    assert!(spec.keep_trapped);
+    // the smoke bed traps some: otherwise this test would test nothing
+    assert!(
+        a.removed_from_walls > 0,
+        "the smoke bed trapped no particle"
+    );
+    assert_eq!(a.n_free + a.removed_from_walls, spec.n_flow);
+    assert_eq!(b.removed_from_walls, 0);
+    assert_eq!(b.n_free, spec.n_flow);
+    // the pours are the same run: the option acts from the end of the fill
+    for stage in ["walls", "fill"] {
+        let sa = a.stages.iter().find(|s| s.stage == stage).unwrap();
+        let sb = b.stages.iter().find(|s| s.stage == stage).unwrap();
+        assert_eq!(sa, sb, "stage {stage}");
+    }
+    // the count in run.json is that of the final state
+    let hw = 0.5 * spec.width;
+    let p = &st.sim.particles;
+    let inside = (0..p.len())
+        .filter(|&k| {
+            p.kind[k] == granum_dem::Kind::Free && (p.pos[k].z < 0.0 || p.pos[k].x.abs() > hw)
+        })
+        .count();
+    assert_eq!(b.in_walls_at_end, inside);
+    assert_eq!(ts_b.last().unwrap().in_walls as usize, inside);
+    // the time series counts them: some sit in the walls while they are kept
+    let most = |ts: &[granum_study::timeseries::TimeseriesRow]| {
+        ts.iter()
+            .filter(|r| r.stage == "shear")
+            .map(|r| r.in_walls)
+            .max()
+            .unwrap()
+    };
+    assert!(most(&ts_b) > 0, "no kept particle was ever in the walls");
+    assert!(most(&ts_b) >= most(&ts_a));
+    assert_ne!(a.state_digest, b.state_digest);
+}

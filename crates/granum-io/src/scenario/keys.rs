@@ -343,6 +343,12 @@ pub(super) static KEYS: &[Key] = &[
     .unit("time units")
     .paper("4000")
     .required(),
+    key(
+        "stages.keep_trapped",
+        "keep flow particles that enter the rough wall layer",
+        |s| Value::Bool(s.stages.keep_trapped),
+    )
+    .note("false: taken out after the fill and at each shear check (counted in run.json)"),
     table(
         "output",
         "what the run writes, cadences in simulated time units",

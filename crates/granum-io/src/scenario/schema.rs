@@ -149,6 +149,11 @@ pub struct Stages {
     pub fill_max_time: f64,
     /// Length of the shear stage, t_max (time units; paper 4000).
     pub shear_time: f64,
+    /// Keep flow particles that enter the rough wall layer (centre below
+    /// z = 0 or beyond |x| = W/2) instead of taking them out at the end of
+    /// the fill and at every shear-stage check (docs/physics.md §3.5).
+    #[serde(default)]
+    pub keep_trapped: bool,
 }
 
 /// `[output]`: cadences in simulated time units.
@@ -351,6 +356,7 @@ impl Stages {
             fill_check_every: defaults::check_every(),
             fill_max_time,
             shear_time,
+            keep_trapped: false,
         }
     }
 }
