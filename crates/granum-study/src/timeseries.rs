@@ -210,7 +210,7 @@ mod tests {
     fn a_bad_cell_names_the_file_line_and_column() {
         let mut text = header();
         text.push_str(&row_text(&row(1.0)));
-        text.push_str("shear,2.0,x,0,0,0,0,0,1,0,0,0,1\n");
+        text.push_str("shear,2.0,x,0,0,0,0,0,1,0,0,0,1,0\n");
         let e = parse(&text, Path::new("run/timeseries.csv"))
             .unwrap_err()
             .to_string();
@@ -218,7 +218,7 @@ mod tests {
         let short = format!("{}shear,2.0\n", header());
         let e = parse(&short, Path::new("t.csv")).unwrap_err().to_string();
         assert!(
-            e.contains("line 2") && e.contains("2 cells, expected 13"),
+            e.contains("line 2") && e.contains("2 cells, expected 14"),
             "{e}"
         );
     }
