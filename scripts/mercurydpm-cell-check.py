@@ -142,12 +142,14 @@ def main():
                 m.pop("profile_x", None)
     with open(os.path.join(out_dir, "summary.json"), "w") as f:
         json.dump(slim, f, indent=1)
-    lines = ["| run | analysis | window | S/d | interior peak √K2/p (x) | wall-adjacent max | ⟨ρ⟩ | ⟨p⟩ | bed height | in walls at end |",
+    lines = ["| run | analysis | window | S/d (central differences; gradient field) | interior peak √K2/p (x) | wall-adjacent max | ⟨ρ⟩ | ⟨p⟩ | bed height | in walls at end |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for name, r in summary.items():
         for wname, w in r["windows"].items():
             for how, m in w.items():
-                lines.append(f"| {name} | {how} | {wname} | {fmt(m['s_over_d'], 2)} | {fmt(m['skew_max_inner'])} ({m['x_at_skew_max_inner']:+.2f}) | "
+                sg = m.get("s_over_d_gradient_field")
+                sd = fmt(m['s_over_d'], 2) + ("" if sg is None else f"; {sg:.2f}")
+                lines.append(f"| {name} | {how} | {wname} | {sd} | {fmt(m['skew_max_inner'])} ({m['x_at_skew_max_inner']:+.2f}) | "
                              f"{fmt(m['skew_wall'])} | {fmt(m['density_mean'], 3)} | {fmt(m['p_mean'], 3)} | {fmt(r['bed_height'], 2)} | {r.get('in_walls_at_end')} |")
     with open(os.path.join(out_dir, "summary.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
