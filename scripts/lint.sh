@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
 # The gates CI runs besides the tests: formatting, clippy with warnings
 # denied, the API docs with warnings denied, a build at the declared minimum
-# Rust version, the no-fused-multiply-add check of the kernels and the check
-# that their lane operations are inlined.
+# Rust version, the no-fused-multiply-add check of the kernels, the check
+# that their lane operations are inlined and the check that no two files of a
+# crate import each other.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 step() { echo "== lint: $*" >&2; }
+
+step "no two files of a crate import each other"
+scripts/check-import-cycles.py
 
 step "cargo fmt --check"
 cargo fmt --all --check

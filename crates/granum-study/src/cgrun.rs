@@ -510,7 +510,7 @@ pub fn coarse_grain_again(dir: &Path, changes: &CgOverrides) -> Result<Recoarsen
         path: out.clone(),
         source,
     })?;
-    crate::point::write_fields(&out, &fields, &scn)?;
+    write_fields(&out, &fields, &scn)?;
     Ok(Recoarsened {
         out,
         settings: s,
@@ -534,4 +534,11 @@ pub fn coarse_grain_stored(path: &Path, settings: &CgSettings) -> Result<TimeAve
         Ok(())
     })?;
     Ok(avg)
+}
+
+/// Writes fields.npz, fields.vti and profiles.csv.
+pub fn write_fields(dir: &Path, fields: &Fields, scenario: &Scenario) -> Result<(), RunError> {
+    let meta =
+        crate::fields_out::meta_json(&fields.meta, &[("scenario", scenario.name.clone().into())]);
+    Ok(crate::fields_out::write_all(dir, fields, &meta)?)
 }

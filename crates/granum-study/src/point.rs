@@ -12,7 +12,8 @@ use crate::analysis::{
     analyse_fields, analyse_run, AnalysisOptions, Estimate, FieldAnalysis, Metrics, XzFields,
 };
 use crate::cgrun::{
-    averager_from_block, block_fields, decode_averager_into, encode_averager, CgSampler, CgSettings,
+    averager_from_block, block_fields, decode_averager_into, encode_averager, write_fields,
+    CgSampler, CgSettings,
 };
 use crate::run::{run_cell, RunError, RunOptions, RunOutcome, RunSummary};
 use crate::rundir::RunDir;
@@ -356,11 +357,4 @@ pub fn window_fields(dir: &Path, metrics: &Metrics) -> Result<(Scenario, Fields)
     let from = start_block(&scenario, steady, &t_blocks);
     let fields = averager_from_block(&avg, from)?.fields()?;
     Ok((scenario, fields))
-}
-
-/// Writes fields.npz, fields.vti and profiles.csv.
-pub fn write_fields(dir: &Path, fields: &Fields, scenario: &Scenario) -> Result<(), RunError> {
-    let meta =
-        crate::fields_out::meta_json(&fields.meta, &[("scenario", scenario.name.clone().into())]);
-    Ok(crate::fields_out::write_all(dir, fields, &meta)?)
 }

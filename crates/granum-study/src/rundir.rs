@@ -15,6 +15,7 @@
 //! | `metrics.json` + `done` | the analysis; `done` marks a finished point |
 //! | `fields.npz`, `fields.vti`, `profiles.csv` | the time-averaged fields |
 //! | `params.json`, `point.log`, `.granum-point.lock` | a study point's parameters, log and lock |
+//! | `.granum-slurm-task` | what a SLURM array task's command ended with |
 //!
 //! Code that reads or writes one of them asks a [`RunDir`] for its path
 //! instead of spelling the name.
@@ -55,6 +56,9 @@ pub const PROFILES: &str = "profiles.csv";
 pub const PARAMS: &str = "params.json";
 /// `point.log`: a study point's log.
 pub const POINT_LOG: &str = "point.log";
+/// `.granum-slurm-task`: the record the SLURM array script writes when a
+/// task's command ends (`key=value` words).
+pub const TASK_RECORD: &str = ".granum-slurm-task";
 /// `.granum-point.lock`: held while a process works on the directory.
 pub const LOCK: &str = ".granum-point.lock";
 
@@ -186,6 +190,7 @@ mod tests {
             PROFILES,
             PARAMS,
             POINT_LOG,
+            TASK_RECORD,
             LOCK,
         ];
         let set: std::collections::BTreeSet<_> = names.iter().collect();

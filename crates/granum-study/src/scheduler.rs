@@ -611,7 +611,7 @@ impl Slurm {
         );
         s += &format!(
             "echo \"job=${{SLURM_ARRAY_JOB_ID:-?}} task=$TASK exit=$RC start=$START end=$(date +%s) host=${{HOSTNAME:-?}}\" > \"$POINT_DIR/{}\"\n",
-            crate::status::TASK_RECORD
+            crate::rundir::TASK_RECORD
         );
         s += &format!(
             "[ \"$RC\" = 0 ] || echo \"=== slurm task $TASK: the point's command failed with exit $RC ===\" >> \"$POINT_DIR/{POINT_LOG}\"\n"

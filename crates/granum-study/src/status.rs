@@ -27,14 +27,13 @@ use std::time::{SystemTime, UNIX_EPOCH};
 use serde::Serialize;
 
 use crate::campaign::{is_done, Plan};
-use crate::scheduler::POINT_LOG;
+use crate::rundir::POINT_LOG;
 use crate::slurm_queue::{QueueError, TaskState};
 use crate::study_record::StudyRecord;
 
 /// Lock file of a point being run (see [`crate::lock`]).
 pub use crate::lock::POINT_LOCK;
-/// Record the array script writes when a task's command ends (`key=value` words).
-pub const TASK_RECORD: &str = ".granum-slurm-task";
+pub use crate::rundir::TASK_RECORD;
 
 /// A point's state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]

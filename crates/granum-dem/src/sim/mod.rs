@@ -43,6 +43,7 @@
 //! - `forces`: the force pass, gather and closing kick;
 //! - this module: construction, saved state, accessors and the step loop.
 
+mod buffers;
 mod check;
 mod config;
 mod contacts;

@@ -3,6 +3,7 @@
 //! pairs merged over from the previous list, and the gather order (each
 //! particle's run of terms, each slot's two places in it).
 
+use super::buffers::{keep_len, refill};
 use super::kernel::SideOut;
 use super::parallel::{chunk_len, chunks, Shared, PAIR_CHUNK, PARTICLE_CHUNK};
 use super::store::Simulation;
@@ -286,28 +287,6 @@ impl Simulation {
         }));
         self.max_disp = 0.0;
     }
-}
-
-/// Sets `v` to `m` copies of `x` with a capacity close to `m` (a list that
-/// grows by a few pairs must not double its arrays).
-fn refill<T: Clone>(v: &mut Vec<T>, m: usize, x: T) {
-    v.clear();
-    if v.capacity() < m || v.capacity() > m + m / 4 + 64 {
-        *v = Vec::new();
-        v.reserve_exact(m + m / 16);
-    }
-    v.resize(m, x);
-}
-
-/// Gives `v` length `m` with a capacity close to `m` (as [`refill`]); the
-/// contents are to be overwritten by the caller (only elements beyond the old
-/// length are written here).
-pub(super) fn keep_len<T: Clone + Default>(v: &mut Vec<T>, m: usize) {
-    if v.capacity() < m || v.capacity() > m + m / 4 + 64 {
-        *v = Vec::new();
-        v.reserve_exact(m + m / 16);
-    }
-    v.resize(m, T::default());
 }
 
 /// Whether every id in `ids` is distinct.

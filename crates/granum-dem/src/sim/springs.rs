@@ -69,7 +69,7 @@ impl PairSprings {
         let active = self.active;
         for (v, on) in self.arrays().into_iter().zip(active) {
             if on {
-                super::rebuild::keep_len(v, m);
+                super::buffers::keep_len(v, m);
             }
         }
         self.len = m;
