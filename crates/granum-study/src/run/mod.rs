@@ -14,210 +14,36 @@
 //! one never interrupted; rows and samples written after the checkpoint are
 //! cut off on resume.
 
-use crate::cell::{CellRun, CellSpec, Progress, Stage};
-use crate::checkpoint::{decode_cell_state, encode_cell_state, state_digest, StateError};
+mod error;
+mod resume;
+mod sampler;
+mod spec;
+mod summary;
+
+pub use self::error::RunError;
+pub use self::resume::{
+    has_checkpoint, read_state, same_scenario, CHECKPOINT_KIND, CHECKPOINT_VERSION,
+};
+pub use self::sampler::{NoSampler, ShearSampler};
+pub use self::spec::cell_spec;
+pub use self::summary::{
+    is_finished, read_summary, PhaseTimes, RunSummary, StagePhases, StageRecord, RUN_JSON_VERSION,
+};
+
+use self::error::io_err;
+use self::resume::{
+    decode_checkpoint, load_checkpoint, write_checkpoint, write_checkpoint_rotating, Bookkeeping,
+};
+use crate::cell::{CellRun, Progress, Stage};
+use crate::checkpoint::state_digest;
 use crate::rundir::RunDir;
 use crate::timeseries::{self, TimeseriesRow};
-use granum_io::container::{self, ContainerError, DecodeError, Decoder, Encoder};
+use granum_io::container;
 use granum_io::scenario::Scenario;
 use granum_io::vtu::{ParticleFrame, SnapshotSeries};
-use serde::{Deserialize, Serialize};
 use std::fs::{self, OpenOptions};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// Container kind and version of checkpoints.
-pub const CHECKPOINT_KIND: &str = "checkpoint";
-/// Layout version of the checkpoint payload.
-pub const CHECKPOINT_VERSION: u32 = 1;
-
-/// Errors of a run, of a point's products and of their re-analysis.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// The engine stopped (unstable step, lost particle, …).
-    #[error(transparent)]
-    Dem(#[from] granum_dem::DemError),
-    /// File system error.
-    #[error("{path}: {source}")]
-    Io {
-        /// File or directory.
-        path: PathBuf,
-        /// Cause.
-        source: std::io::Error,
-    },
-    /// A container file could not be written or read.
-    #[error(transparent)]
-    Container(#[from] ContainerError),
-    /// A checkpoint's state could not be decoded.
-    #[error("{path}: {source}")]
-    State {
-        /// The checkpoint.
-        path: PathBuf,
-        /// Cause.
-        source: StateError,
-    },
-    /// A payload other than a checkpoint could not be decoded.
-    #[error("{path}: {source}")]
-    Decode {
-        /// The file.
-        path: PathBuf,
-        /// Cause.
-        source: DecodeError,
-    },
-    /// A JSON file could not be written or read.
-    #[error("{path}: {source}")]
-    Json {
-        /// The file.
-        path: PathBuf,
-        /// Cause.
-        source: serde_json::Error,
-    },
-    /// The time series could not be written or read.
-    #[error(transparent)]
-    Timeseries(#[from] crate::timeseries::TimeseriesError),
-    /// A scenario could not be read.
-    #[error(transparent)]
-    Scenario(#[from] granum_io::scenario::ScenarioError),
-    /// A snapshot series could not be written.
-    #[error(transparent)]
-    Snapshot(#[from] granum_io::vtu::VtuError),
-    /// A checkpoint belongs to another scenario than the run directory's.
-    #[error(
-        "{checkpoint}: the checkpoint belongs to a different scenario than {scenario}; \
-         resume with the run's own scenario.toml or start a new directory"
-    )]
-    ScenarioMismatch {
-        /// The checkpoint.
-        checkpoint: PathBuf,
-        /// The run's scenario file.
-        scenario: PathBuf,
-    },
-    /// The state to start from holds a finished run: nothing is left to run.
-    #[error(
-        "{path}: this state is of a finished run (stage done), so there is nothing left \
-         to run from it; start from a stage file (stage_walls.bin, stage_fill.bin) or \
-         from a checkpoint written before the end (checkpoint.prev.bin may be one)"
-    )]
-    FromFinished {
-        /// The state file.
-        path: PathBuf,
-    },
-    /// There is no checkpoint to resume from.
-    #[error("{dir}: no checkpoint to resume from")]
-    NoCheckpoint {
-        /// The run directory.
-        dir: PathBuf,
-    },
-    /// The coarse graining was set up wrongly or has nothing to give.
-    #[error("coarse graining: {0}")]
-    Cg(#[from] granum_cg::CgError),
-    /// A CG sample could not be added.
-    #[error("coarse graining at t = {time}: {source}")]
-    CgSample {
-        /// Simulated time of the sample.
-        time: f64,
-        /// Cause.
-        source: granum_cg::CgError,
-    },
-    /// A sample file is damaged.
-    #[error("{path}: {problem}")]
-    SampleFile {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong with it.
-        problem: String,
-    },
-    /// A field the analysis needs is not among the CG fields.
-    #[error("field {0} missing")]
-    MissingField(&'static str),
-    /// The steady-state detection got malformed series.
-    #[error(transparent)]
-    Steady(#[from] crate::analysis::steady::SteadyError),
-    /// The fields could not be analysed.
-    #[error(transparent)]
-    Analysis(#[from] crate::analysis::AnalysisError),
-    /// A point's files could not be written or read.
-    #[error(transparent)]
-    Campaign(#[from] crate::campaign::CampaignError),
-    /// The fields could not be written.
-    #[error(transparent)]
-    Fields(#[from] crate::fields_out::FieldsOutError),
-    /// A directory is not that of a finished run.
-    #[error("{dir} is not a finished run: {source}")]
-    NotFinished {
-        /// The directory.
-        dir: PathBuf,
-        /// Why its summary could not be read.
-        source: Box<RunError>,
-    },
-    /// A run stored no samples to coarse-grain again.
-    #[error(
-        "{dir} has no stored samples ({path}): run with `output.store_samples = true` in the scenario"
-    )]
-    NoStoredSamples {
-        /// The run directory.
-        dir: PathBuf,
-        /// The sample file looked for.
-        path: PathBuf,
-    },
-    /// A shared bed's fill ended without its stage file.
-    #[error("{dir}: the bed was not made (no stage file after the fill)")]
-    BedNotMade {
-        /// The bed directory.
-        dir: PathBuf,
-    },
-}
-
-fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
-    move |source| RunError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
-/// Something that watches the shear stage: called at every sample step, and
-/// saved with the checkpoint so a resumed run continues it exactly.
-pub trait ShearSampler {
-    /// Steps between samples (within the shear stage).
-    fn every_steps(&self) -> u64;
-    /// Takes one sample.
-    fn sample(&mut self, run: &CellRun) -> Result<(), RunError>;
-    /// Appends the sampler's state to a checkpoint payload.
-    fn save(&self, e: &mut Encoder);
-    /// Restores the state written by `save`.
-    fn load(&mut self, d: &mut Decoder) -> Result<(), DecodeError>;
-}
-
-/// A sampler that does nothing.
-pub struct NoSampler;
-
-impl ShearSampler for NoSampler {
-    fn every_steps(&self) -> u64 {
-        u64::MAX
-    }
-    fn sample(&mut self, _: &CellRun) -> Result<(), RunError> {
-        Ok(())
-    }
-    fn save(&self, _: &mut Encoder) {}
-    fn load(&mut self, _: &mut Decoder) -> Result<(), DecodeError> {
-        Ok(())
-    }
-}
-
-/// How a stage ended.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StageRecord {
-    /// Stage name (`walls`, `fill`, `shear`).
-    pub stage: String,
-    /// False when the settling criterion was not met within the stage's time limit.
-    pub settled: bool,
-    /// Simulated time at the end of the stage.
-    pub end_time: f64,
-    /// Steps taken in the stage.
-    pub steps: u64,
-    /// Particles at the end of the stage.
-    pub particles: usize,
-}
 
 /// Progress shown while running.
 #[derive(Debug, Clone)]
@@ -271,61 +97,6 @@ pub struct RunOptions<'a> {
     pub skin: Option<f64>,
 }
 
-/// Wall time of the phases of a run, per stage (benchmarks).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct PhaseTimes {
-    /// One entry per stage run, in order.
-    pub stages: Vec<StagePhases>,
-}
-
-/// The phases of one stage.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct StagePhases {
-    /// Stage name.
-    pub stage: String,
-    /// Steps taken.
-    pub steps: u64,
-    /// Particle-steps taken.
-    pub particle_steps: f64,
-    /// Seconds in the engine (stepping, stage transitions).
-    pub engine: f64,
-    /// Seconds taking CG samples.
-    pub cg: f64,
-    /// Seconds writing time-series rows.
-    pub timeseries: f64,
-    /// Seconds writing checkpoints and stage files.
-    pub checkpoints: f64,
-    /// Checkpoint and stage files written.
-    pub n_checkpoints: u64,
-    /// CG samples taken.
-    pub n_samples: u64,
-    /// Seconds writing snapshots.
-    pub snapshots: f64,
-    /// Neighbour-list builds (within the engine's seconds).
-    pub rebuilds: u64,
-    /// Seconds of those builds (part of `engine`).
-    pub list: f64,
-}
-
-impl StagePhases {
-    /// Total seconds.
-    pub fn total(&self) -> f64 {
-        self.engine + self.cg + self.timeseries + self.checkpoints + self.snapshots
-    }
-}
-
-impl PhaseTimes {
-    fn current(&mut self, stage: Stage) -> &mut StagePhases {
-        if self.stages.last().is_none_or(|s| s.stage != stage.name()) {
-            self.stages.push(StagePhases {
-                stage: stage.name().into(),
-                ..Default::default()
-            });
-        }
-        self.stages.last_mut().expect("just pushed")
-    }
-}
-
 impl Default for RunOptions<'_> {
     fn default() -> Self {
         Self {
@@ -354,115 +125,12 @@ pub enum RunOutcome {
     Interrupted,
 }
 
-/// The contents of run.json.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunSummary {
-    /// Layout version of run.json.
-    #[serde(default = "run_json_version")]
-    pub format_version: u32,
-    /// Version of granum that finished the run.
-    pub granum_version: String,
-    /// Scenario name.
-    pub name: String,
-    /// Seed of the random stream.
-    pub seed: u64,
-    /// Time step.
-    pub dt: f64,
-    /// Worker threads of the last sitting.
-    pub threads: usize,
-    /// Wall-clock seconds over every sitting.
-    pub wall_seconds: f64,
-    /// Particle-steps over every sitting.
-    pub particle_steps: f64,
-    /// Mean particle-steps per wall-clock second.
-    pub particle_steps_per_second: f64,
-    /// Flow particles at the end.
-    pub n_free: usize,
-    /// Fixed (wall) particles.
-    pub n_fixed: usize,
-    /// Flow particles removed from the rough wall layer after the fill.
-    pub removed_from_walls: usize,
-    /// Flow particles inside the rough wall layer at the end (kept there
-    /// when `stages.keep_trapped` is set; otherwise at most those that
-    /// entered after the last check).
-    #[serde(default)]
-    pub in_walls_at_end: usize,
-    /// Bed height at the end (95th percentile of the particle tops), in d.
-    pub bed_height: f64,
-    /// How each stage ended.
-    pub stages: Vec<StageRecord>,
-    /// Number of times the run was resumed from a checkpoint.
-    pub resumed: u32,
-    /// Hex of the 64-bit digest over every position, velocity, angular
-    /// velocity and spring at the end (bit-identity check).
-    pub state_digest: String,
-}
-
-/// Current layout version of run.json.
-pub const RUN_JSON_VERSION: u32 = 1;
-
-fn run_json_version() -> u32 {
-    RUN_JSON_VERSION
-}
-
-/// Maps a validated scenario onto the cell's numbers.
-pub fn cell_spec(s: &Scenario, threads: usize) -> CellSpec {
-    let c = &s.contact;
-    let contact = granum_dem::ContactParams {
-        k_n: c.k_n,
-        gamma_n: c.gamma_n,
-        k_s: c.k_s_over_k_n * c.k_n,
-        gamma_s: c.gamma_s,
-        mu_s: c.mu_s,
-        k_r: c.k_r_over_k_n * c.k_n,
-        gamma_r: c.gamma_r,
-        mu_r: c.mu_r,
-        k_t: c.k_t_over_k_n * c.k_n,
-        gamma_t: c.gamma_t,
-        mu_t: c.mu_t,
-    };
-    CellSpec {
-        width: s.geometry.width,
-        length: s.geometry.length,
-        height: s.geometry.height,
-        wall_thickness: s.geometry.wall_thickness,
-        n_wall_stage: s.n_wall_stage() as usize,
-        n_flow: s.n_flow() as usize,
-        diameter: s.particles.diameter,
-        radius_ratio: s.particles.size_ratio,
-        density: s.particles.density,
-        contact,
-        dt: s.time_step(),
-        allow_unstable_dt: s.time.allow_unstable_dt,
-        gravity: 1.0,
-        wall_velocity: s.walls.velocity,
-        settle_ratio: s.stages.fill_ke_ratio,
-        check_every: s.stages.fill_check_every,
-        min_settle_time: crate::cell::MIN_SETTLE_TIME,
-        max_settle_time: s.stages.fill_max_time,
-        shear_time: s.stages.shear_time,
-        skin: 0.2,
-        shear_skin: 0.1,
-        threads,
-        seed: s.seed,
-        keep_trapped: s.stages.keep_trapped,
-    }
-}
-
 fn steps_for(every: f64, dt: f64) -> u64 {
     if every <= 0.0 || !every.is_finite() {
         u64::MAX
     } else {
         ((every / dt).round() as u64).max(1)
     }
-}
-
-struct Bookkeeping {
-    timeseries_len: u64,
-    wall_seconds: f64,
-    particle_steps: f64,
-    stages: Vec<StageRecord>,
-    resumed: u32,
 }
 
 /// Runs (or resumes) every stage not yet done in `dir`.
@@ -773,18 +441,6 @@ pub fn stage_file(dir: &Path, stage: Stage) -> PathBuf {
     RunDir::new(dir).stage_file(stage)
 }
 
-/// Whether the run in `dir` has finished (its run.json is written).
-pub fn is_finished(dir: &Path) -> bool {
-    RunDir::new(dir).run_json().is_file()
-}
-
-/// Reads run.json of a finished run.
-pub fn read_summary(dir: &Path) -> Result<RunSummary, RunError> {
-    let p = RunDir::new(dir).run_json();
-    let text = fs::read_to_string(&p).map_err(io_err(&p))?;
-    serde_json::from_str(&text).map_err(|source| RunError::Json { path: p, source })
-}
-
 fn write_snapshot(dir: &Path, run: &CellRun, index: u64) -> Result<(), RunError> {
     let p = run.sim.particles();
     let a3 = |v: &[granum_dem::DVec3]| v.iter().map(|x| x.to_array()).collect::<Vec<_>>();
@@ -827,206 +483,4 @@ fn append_row(path: &Path, run: &CellRun, book: &mut Bookkeeping) -> Result<(), 
     };
     book.timeseries_len += timeseries::append(path, &row)?;
     Ok(())
-}
-
-fn payload(
-    run: &CellRun,
-    book: &Bookkeeping,
-    resolved: &str,
-    sampler: &dyn ShearSampler,
-) -> Vec<u8> {
-    let mut e = Encoder::new();
-    e.put_str(resolved);
-    encode_cell_state(&mut e, &run.state());
-    e.put_u64(book.timeseries_len);
-    e.put_f64(book.wall_seconds);
-    e.put_f64(book.particle_steps);
-    e.put_u32(book.resumed);
-    let stages = serde_json::to_string(&book.stages).unwrap_or_else(|_| "[]".into());
-    e.put_str(&stages);
-    sampler.save(&mut e);
-    e.into_bytes()
-}
-
-/// Fault injection for the interruption tests: when the environment variable
-/// `GRANUM_FAULT_ABORT_IN_CHECKPOINT` is `k`, the process aborts half-way
-/// through writing its k-th checkpoint (counted from 1 within one process),
-/// as a power cut or `kill -9` during the write would.
-fn abort_in_checkpoint_at() -> Option<u64> {
-    std::env::var("GRANUM_FAULT_ABORT_IN_CHECKPOINT")
-        .ok()
-        .and_then(|v| v.parse().ok())
-}
-
-static CHECKPOINTS_WRITTEN: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-
-fn write_checkpoint(
-    path: &Path,
-    run: &CellRun,
-    book: &Bookkeeping,
-    resolved: &str,
-    sampler: &dyn ShearSampler,
-) -> Result<(), RunError> {
-    let bytes = payload(run, book, resolved, sampler);
-    let n = CHECKPOINTS_WRITTEN.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
-    if abort_in_checkpoint_at() == Some(n) {
-        let mut chunks = 0;
-        container::write_atomic_with(path, CHECKPOINT_KIND, CHECKPOINT_VERSION, &bytes, |w, b| {
-            chunks += 1;
-            if chunks == 2 {
-                w.write_all(&b[..b.len() / 2])?;
-                w.flush()?;
-                std::process::abort();
-            }
-            w.write_all(b)
-        })?;
-    } else {
-        container::write_atomic(path, CHECKPOINT_KIND, CHECKPOINT_VERSION, &bytes)?;
-    }
-    Ok(())
-}
-
-fn write_checkpoint_rotating(
-    dir: &Path,
-    run: &CellRun,
-    book: &mut Bookkeeping,
-    resolved: &str,
-    sampler: &dyn ShearSampler,
-    wall_before: f64,
-    t_start: Instant,
-) -> Result<(), RunError> {
-    book.wall_seconds = wall_before + t_start.elapsed().as_secs_f64();
-    // new file first (atomic), then rotate: at every instant at least one
-    // complete checkpoint exists under one of the three names
-    let rd = RunDir::new(dir);
-    let (cur, new, prev) = (rd.checkpoint(), rd.checkpoint_new(), rd.checkpoint_prev());
-    write_checkpoint(&new, run, book, resolved, sampler)?;
-    if cur.exists() {
-        fs::rename(&cur, &prev).map_err(io_err(&prev))?;
-    }
-    fs::rename(&new, &cur).map_err(io_err(&cur))?;
-    Ok(())
-}
-
-/// True when `dir` holds a checkpoint to resume from.
-pub fn has_checkpoint(dir: &Path) -> bool {
-    CHECKPOINT_FILES.iter().any(|f| dir.join(f).exists())
-}
-
-/// Checkpoint files, newest first.
-const CHECKPOINT_FILES: [&str; 3] = [
-    crate::rundir::CHECKPOINT,
-    crate::rundir::CHECKPOINT_NEW,
-    crate::rundir::CHECKPOINT_PREV,
-];
-
-/// Whether two resolved scenario texts describe the same run: the texts agree,
-/// or (across versions whose resolved text differs only in comments or
-/// layout) both parse to the same values.
-pub fn same_scenario(a: &str, b: &str) -> bool {
-    a == b
-        || matches!(
-            (
-                Scenario::from_toml_str(a, "scenario.toml"),
-                Scenario::from_toml_str(b, "checkpoint"),
-            ),
-            (Ok(x), Ok(y)) if x == y
-        )
-}
-
-/// Wraps a decoding error of the checkpoint at `path`.
-fn state_error(path: &Path) -> impl Fn(StateError) -> RunError + '_ {
-    move |source| RunError::State {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
-/// A run's saved state (a checkpoint or a stage file) restored with its own
-/// scenario, as `run` would continue it on `threads` threads (the CG
-/// sampler's part of the file is not read).
-pub fn read_state(path: &Path, threads: usize) -> Result<(Scenario, CellRun), RunError> {
-    let bytes = container::read(path, CHECKPOINT_KIND, &[CHECKPOINT_VERSION])?;
-    let st = state_error(path);
-    let mut d = Decoder::new(&bytes);
-    let saved = d.get_str().map_err(|e| st(e.into()))?;
-    let scn = Scenario::from_toml_str(saved, &path.display().to_string())?;
-    let state = decode_cell_state(&mut d).map_err(&st)?;
-    let run = CellRun::restore(cell_spec(&scn, threads), state)?;
-    Ok((scn, run))
-}
-
-/// Decodes a checkpoint; with `resolved` given, refuses one that belongs to
-/// another scenario.
-fn decode_checkpoint(
-    path: &Path,
-    spec: &CellSpec,
-    resolved: Option<&str>,
-    sampler: &mut dyn ShearSampler,
-) -> Result<(CellRun, Bookkeeping), RunError> {
-    let bytes = container::read(path, CHECKPOINT_KIND, &[CHECKPOINT_VERSION])?;
-    let st = state_error(path);
-    let mut d = Decoder::new(&bytes);
-    let saved = d.get_str().map_err(|e| st(e.into()))?;
-    if resolved.is_some_and(|r| !same_scenario(r, saved)) {
-        return Err(RunError::ScenarioMismatch {
-            checkpoint: path.to_path_buf(),
-            scenario: path.with_file_name("scenario.toml"),
-        });
-    }
-    let state = decode_cell_state(&mut d).map_err(&st)?;
-    let timeseries_len = d.get_u64().map_err(|e| st(e.into()))?;
-    let wall_seconds = d.get_f64().map_err(|e| st(e.into()))?;
-    let particle_steps = d.get_f64().map_err(|e| st(e.into()))?;
-    let resumed = d.get_u32().map_err(|e| st(e.into()))?;
-    let stages_json = d.get_str().map_err(|e| st(e.into()))?;
-    let stages: Vec<StageRecord> = serde_json::from_str(stages_json)
-        .map_err(|e| st(StateError::Invalid(format!("stage log: {e}"))))?;
-    sampler.load(&mut d).map_err(|e| st(e.into()))?;
-    d.finish().map_err(|e| st(e.into()))?;
-    let run = CellRun::restore(spec.clone(), state)?;
-    Ok((
-        run,
-        Bookkeeping {
-            timeseries_len,
-            wall_seconds,
-            particle_steps,
-            stages,
-            resumed: resumed + 1,
-        },
-    ))
-}
-
-/// Loads the newest good checkpoint (checkpoint.bin, else one left by an
-/// interrupted rotation, else checkpoint.prev.bin), saying on stderr when it
-/// falls back past a damaged one.
-fn load_checkpoint(
-    dir: &Path,
-    spec: &CellSpec,
-    resolved: &str,
-    sampler: &mut dyn ShearSampler,
-) -> Result<(CellRun, Bookkeeping, Option<String>), RunError> {
-    let mut last_err = None;
-    for f in CHECKPOINT_FILES {
-        let p = dir.join(f);
-        if !p.exists() {
-            continue;
-        }
-        match decode_checkpoint(&p, spec, Some(resolved), sampler) {
-            Ok((run, book)) => {
-                let warning = last_err.as_ref().map(|e| {
-                    format!(
-                        "warning: {e}\nwarning: resuming from the previous good checkpoint {}",
-                        p.display()
-                    )
-                });
-                return Ok((run, book, warning));
-            }
-            Err(e @ RunError::ScenarioMismatch { .. }) => return Err(e),
-            Err(e) => last_err = Some(e),
-        }
-    }
-    Err(last_err.unwrap_or_else(|| RunError::NoCheckpoint {
-        dir: dir.to_path_buf(),
-    }))
 }
