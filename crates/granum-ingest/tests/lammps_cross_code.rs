@@ -33,9 +33,9 @@ use granum_cg::{
     XZ,
 };
 use granum_ingest::{open, Frame, Mapping, Partner, Source};
-use granum_study::cgrun::{averager_from_block, block_fields};
-use granum_study::reference::{reference_simulation, BenchModel, KernelChoice};
-use granum_study::samples::SampleBuffers;
+use granum_run::cgrun::{averager_from_block, block_fields};
+use granum_run::reference::{reference_simulation, BenchModel, KernelChoice};
+use granum_run::samples::SampleBuffers;
 
 /// Steps of the sheared runs (one period of the bed's oscillation) and the
 /// dump interval (12 frames per period, 13 frames with step 0).

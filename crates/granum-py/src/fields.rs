@@ -83,7 +83,7 @@ pub fn units() -> &'static HashMap<String, String> {
 impl Fields {
     /// From granum-cg's fields.
     pub fn from_cg(py: Python<'_>, f: &granum_cg::Fields, info: RunInfo) -> PyResult<Self> {
-        let meta_json = granum_study::fields_out::meta_json(&f.meta, &[]);
+        let meta_json = granum_run::fields_out::meta_json(&f.meta, &[]);
         let meta = json_to_py(py, &meta_json)?;
         let mut arrays = Vec::new();
         let mut axes = Vec::new();

@@ -1,7 +1,7 @@
 //! `granum.load`: the products of a finished run directory.
 
 use crate::fields::{json_to_py, Fields, RunInfo};
-use granum_study::rundir::RunDir;
+use granum_run::rundir::RunDir;
 use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
@@ -22,7 +22,7 @@ pub fn load_dir(py: Python<'_>, dir: &Path) -> PyResult<Fields> {
     if !npz_path.is_file() {
         let why = if !dir.is_dir() {
             "no such directory".to_string()
-        } else if granum_study::run::has_checkpoint(dir) {
+        } else if granum_run::run::has_checkpoint(dir) {
             "the run has not finished (it has a checkpoint; granum.run(out=...) continues it)"
                 .to_string()
         } else {

@@ -4,9 +4,9 @@
 use crate::load::load_dir;
 use crate::runner::{eprint_py, run_workers, Ended, Reporter};
 use granum_io::scenario::Scenario;
-use granum_study::cell::Stage;
-use granum_study::run::{has_checkpoint, RunOptions};
-use granum_study::rundir::RunDir;
+use granum_run::cell::Stage;
+use granum_run::run::{has_checkpoint, RunOptions};
+use granum_run::rundir::RunDir;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};

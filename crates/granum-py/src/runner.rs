@@ -8,7 +8,7 @@
 //! again continues from exactly there. Work between runs checks
 //! [`Hook::stopping`].
 
-use granum_study::run::ProgressInfo;
+use granum_run::run::ProgressInfo;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -136,7 +136,7 @@ fn progress_line(label: &str, p: &ProgressInfo) -> String {
         .eta_s
         .map(|s| format!(", ETA {}", fmt_secs(s)))
         .unwrap_or_default();
-    let target = if p.stage == granum_study::cell::Stage::Shear {
+    let target = if p.stage == granum_run::cell::Stage::Shear {
         format!("{:.0}", p.stage_target)
     } else {
         format!("<={:.0}", p.stage_target)

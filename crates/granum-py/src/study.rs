@@ -10,11 +10,11 @@
 //! conversion of the table to dicts.
 
 use crate::runner::{eprint_py, run_workers, Ended, Hook, Reporter};
+use granum_run::run::RunOptions;
+use granum_run::rundir::RunDir;
 use granum_study::campaign::{
     replica_dir, Campaign, Cell, NamedPoint, Plan, Preset, StudyRow, BED_DIR,
 };
-use granum_study::run::RunOptions;
-use granum_study::rundir::RunDir;
 use granum_study::study::PointJob;
 use granum_study::study_record::StudyRecord;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -40,7 +40,7 @@ fn make_shared_bed(
 ) -> Result<(), String> {
     let bed = dir.join(BED_DIR);
     if RunDir::new(&bed)
-        .stage_file(granum_study::cell::Stage::Fill)
+        .stage_file(granum_run::cell::Stage::Fill)
         .is_file()
     {
         return Ok(());

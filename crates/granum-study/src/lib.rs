@@ -1,36 +1,37 @@
-//! granum-study: the split-bottom shear cell, its analysis and the campaigns.
+//! granum-study: the parameter study of the split-bottom cell, from its
+//! plan to the data of its report.
+//!
+//! What it does: the study as data ([`campaign`]: campaigns A-F, presets, the expansion into points,
+//! the results table), one point from start to products ([`point`]), the
+//! plan written to disk and run ([`study`], [`study_record`], [`layout`]),
+//! the local and SLURM schedulers ([`scheduler`], [`slurm_queue`]), the
+//! status of a study ([`status`]), locks ([`lock`]), sizing of jobs
+//! ([`sizing`]), the master-curve fit and the findings of a set of runs
+//! ([`fit`], [`findings`]), the report's data ([`report`]) and the timing of
+//! a study point ([`mod@bench`]).
+//!
+//! What it uses: `granum-run` (one run of the cell), `granum-analysis` (one
+//! run's fields to its metrics), `granum-io` and
+//! `granum-plot` (the report's figures).
+//!
+//! What uses it: the `granum` CLI and the Python package.
 
 // Errors carry the step, particle ids and positions a user needs; they are
 // built only when a run stops, so their size costs nothing in the hot path.
 #![allow(clippy::result_large_err)]
 #![warn(missing_docs)]
 
-pub mod analysis;
 pub mod bench;
-pub mod bench_ingest;
 pub mod campaign;
-pub mod cell;
-pub mod cgrun;
-pub mod checkpoint;
-pub mod convert;
-pub mod export;
-pub mod fields_out;
 pub mod findings;
 pub mod fit;
-pub mod foreign;
 pub mod layout;
 pub mod lock;
 pub mod point;
-pub mod reference;
 pub mod report;
-pub mod rng;
-pub mod run;
-pub mod rundir;
-pub mod samples;
 pub mod scheduler;
 pub mod sizing;
 pub mod slurm_queue;
 pub mod status;
 pub mod study;
 pub mod study_record;
-pub mod timeseries;

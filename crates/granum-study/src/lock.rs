@@ -27,7 +27,7 @@ use std::time::{Duration, Instant};
 /// Lock file of a study directory, held by `granum study` while it runs.
 pub const STUDY_LOCK: &str = ".granum-study.lock";
 /// Lock file of a point directory, held while the point is run.
-pub use crate::rundir::LOCK as POINT_LOCK;
+pub use granum_run::rundir::LOCK as POINT_LOCK;
 
 /// How long [`DirLock::take`] keeps trying a lock that is held before it gives up.
 pub const BUSY_GRACE: Duration = Duration::from_millis(500);

@@ -6,22 +6,74 @@
 //! `cg_blocks.bin` (the block accumulator, for re-analysis), `fields.npz`,
 //! `fields.vti`, `profiles.csv`, `metrics.json` and the `done` marker.
 
-use crate::analysis::steady::{detect_steady, BlockSeries, SteadyOptions};
-use crate::analysis::wander::band_wander;
-use crate::analysis::{
+use granum_analysis::steady::{detect_steady, BlockSeries, SteadyOptions};
+use granum_analysis::wander::band_wander;
+use granum_analysis::{
     analyse_fields, analyse_run, AnalysisOptions, Estimate, FieldAnalysis, Metrics, XzFields,
 };
-use crate::cgrun::{
-    averager_from_block, block_fields, decode_averager_into, encode_averager, write_fields,
-    CgSampler, CgSettings,
-};
-use crate::run::{run_cell, RunError, RunOptions, RunOutcome, RunSummary};
-use crate::rundir::RunDir;
 use granum_cg::{Fields, TimeAverager};
 use granum_io::container::{self, Decoder, Encoder};
 use granum_io::scenario::{Preset, Scenario, ScenarioError, WindowStart};
+use granum_run::cgrun::{
+    averager_from_block, block_fields, decode_averager_into, encode_averager, write_fields,
+    CgSampler, CgSettings,
+};
+use granum_run::run::{run_cell, RunError, RunOptions, RunOutcome, RunSummary};
+use granum_run::rundir::RunDir;
 use std::fs;
 use std::path::{Path, PathBuf};
+
+/// Errors of a point: of its run, its products and their re-analysis.
+#[derive(Debug, thiserror::Error)]
+pub enum PointError {
+    /// The run failed, or its files could not be written or read.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// The steady-state detection got malformed series.
+    #[error(transparent)]
+    Steady(#[from] granum_analysis::steady::SteadyError),
+    /// The fields could not be analysed.
+    #[error(transparent)]
+    Analysis(#[from] granum_analysis::AnalysisError),
+    /// A point's files could not be written or read.
+    #[error(transparent)]
+    Campaign(#[from] crate::campaign::CampaignError),
+    /// A field the analysis needs is not among the CG fields.
+    #[error("field {0} missing")]
+    MissingField(&'static str),
+    /// A directory is not that of a finished run.
+    #[error("{dir} is not a finished run: {source}")]
+    NotFinished {
+        /// The directory.
+        dir: PathBuf,
+        /// Why its summary could not be read.
+        source: Box<RunError>,
+    },
+    /// A shared bed's fill ended without its stage file.
+    #[error("{dir}: the bed was not made (no stage file after the fill)")]
+    BedNotMade {
+        /// The bed directory.
+        dir: PathBuf,
+    },
+}
+
+// The errors a point's code meets in its run's own calls, carried as they
+// would be by the run.
+macro_rules! via_run_error {
+    ($($t:ty),* $(,)?) => {
+        $(impl From<$t> for PointError {
+            fn from(e: $t) -> Self {
+                Self::Run(e.into())
+            }
+        })*
+    };
+}
+via_run_error!(
+    ScenarioError,
+    granum_cg::CgError,
+    container::ContainerError,
+    granum_run::timeseries::TimeseriesError,
+);
 
 /// Container kind of the block accumulator file.
 pub const CG_KIND: &str = "cg-blocks";
@@ -61,7 +113,7 @@ pub struct RunTarget {
 
 impl RunTarget {
     /// Continues the run in `dir` with its own scenario.
-    pub fn resume(dir: &Path) -> Result<Self, RunError> {
+    pub fn resume(dir: &Path) -> Result<Self, PointError> {
         Ok(Self {
             dir: dir.to_path_buf(),
             scenario: Scenario::from_file(&RunDir::new(dir).scenario())?,
@@ -71,10 +123,10 @@ impl RunTarget {
 
     /// A run of `source` in `out` (default `run-<scenario name>`); a run with a
     /// checkpoint already there is continued with its own scenario instead.
-    pub fn new(source: &ScenarioSource, out: Option<PathBuf>) -> Result<Self, RunError> {
+    pub fn new(source: &ScenarioSource, out: Option<PathBuf>) -> Result<Self, PointError> {
         let scenario = source.scenario()?;
         let dir = out.unwrap_or_else(|| PathBuf::from(format!("run-{}", scenario.name)));
-        if RunDir::new(&dir).scenario().exists() && crate::run::has_checkpoint(&dir) {
+        if RunDir::new(&dir).scenario().exists() && granum_run::run::has_checkpoint(&dir) {
             return Self::resume(&dir);
         }
         Ok(Self {
@@ -100,9 +152,9 @@ pub fn set_friction(s: &mut Scenario, [mu_s, mu_r, mu_t]: [f64; 3]) -> Result<()
 
 /// Analyses the finished run in `dir` again from its block accumulator (steady
 /// state, shear band, skew stress): rewrites its products, returns its metrics.
-pub fn reanalyse(dir: &Path) -> Result<Metrics, RunError> {
+pub fn reanalyse(dir: &Path) -> Result<Metrics, PointError> {
     let scn = Scenario::from_file(&RunDir::new(dir).scenario())?;
-    let summary = crate::run::read_summary(dir).map_err(|e| RunError::NotFinished {
+    let summary = granum_run::run::read_summary(dir).map_err(|e| PointError::NotFinished {
         dir: dir.to_path_buf(),
         source: Box::new(e),
     })?;
@@ -111,11 +163,11 @@ pub fn reanalyse(dir: &Path) -> Result<Metrics, RunError> {
 }
 
 /// Converts XZ fields into the analysis's row-major layout (`iz * nx + ix`).
-pub fn xz_fields(f: &Fields) -> Result<XzFields, RunError> {
+pub fn xz_fields(f: &Fields) -> Result<XzFields, PointError> {
     let x = f.axes.first().map(|a| a.values.clone()).unwrap_or_default();
     let z = f.axes.get(1).map(|a| a.values.clone()).unwrap_or_default();
     let (nx, nz) = (x.len(), z.len());
-    let get = |name: &'static str| f.get(name).ok_or(RunError::MissingField(name));
+    let get = |name: &'static str| f.get(name).ok_or(PointError::MissingField(name));
     // the CG grid is x-major (p = ix * nz + iz): transpose
     let tr = |v: Vec<f64>| {
         let mut out = vec![0.0; nx * nz];
@@ -144,7 +196,7 @@ pub fn run_point(
     dir: &Path,
     scenario: &Scenario,
     opts: RunOptions,
-) -> Result<Option<Metrics>, RunError> {
+) -> Result<Option<Metrics>, PointError> {
     let settings = CgSettings::from_scenario(scenario);
     let store = scenario
         .output
@@ -178,13 +230,13 @@ pub fn prepare_bed(
     dir: &Path,
     scenario: &Scenario,
     opts: RunOptions,
-) -> Result<std::path::PathBuf, RunError> {
-    let file = RunDir::new(dir).stage_file(crate::cell::Stage::Fill);
+) -> Result<std::path::PathBuf, PointError> {
+    let file = RunDir::new(dir).stage_file(granum_run::cell::Stage::Fill);
     if file.is_file() {
         return Ok(file);
     }
     let opts = RunOptions {
-        until: Some(crate::cell::Stage::Fill),
+        until: Some(granum_run::cell::Stage::Fill),
         ..opts
     };
     // the stage file carries the (still empty) CG accumulator, as that of a
@@ -192,7 +244,7 @@ pub fn prepare_bed(
     let mut sampler = CgSampler::new(CgSettings::from_scenario(scenario), None)?;
     run_cell(dir, scenario, &mut sampler, opts)?;
     if !file.is_file() {
-        return Err(RunError::BedNotMade {
+        return Err(PointError::BedNotMade {
             dir: dir.to_path_buf(),
         });
     }
@@ -200,7 +252,7 @@ pub fn prepare_bed(
 }
 
 /// Reads the block accumulator of a finished run.
-pub fn load_blocks(dir: &Path, scenario: &Scenario) -> Result<TimeAverager, RunError> {
+pub fn load_blocks(dir: &Path, scenario: &Scenario) -> Result<TimeAverager, PointError> {
     let settings = CgSettings::from_scenario(scenario);
     let cg = settings.coarse_grainer()?;
     let avg = TimeAverager::new(&cg, settings.window.0, settings.window.1, settings.n_blocks)?;
@@ -218,10 +270,10 @@ fn wall_force_blocks(
     t0: f64,
     t1: f64,
     nb: usize,
-) -> Result<Vec<f64>, crate::timeseries::TimeseriesError> {
+) -> Result<Vec<f64>, granum_run::timeseries::TimeseriesError> {
     let mut sum = vec![0.0; nb];
     let mut cnt = vec![0usize; nb];
-    for r in crate::timeseries::read(&RunDir::new(dir).timeseries())? {
+    for r in granum_run::timeseries::read(&RunDir::new(dir).timeseries())? {
         if r.stage != "shear" || r.time < t0 || r.time >= t1 {
             continue;
         }
@@ -249,7 +301,7 @@ pub fn analyse_point(
     scenario: &Scenario,
     avg: &TimeAverager,
     summary: &RunSummary,
-) -> Result<Metrics, RunError> {
+) -> Result<Metrics, PointError> {
     let st = avg.state();
     let nb = st.n_blocks;
     let bl = (st.t1 - st.t0) / nb as f64;
@@ -347,7 +399,7 @@ pub fn start_block(scenario: &Scenario, steady_start: Option<f64>, t_blocks: &[f
 
 /// The time-averaged fields of a finished point's averaging window, rebuilt
 /// from its block accumulator and metrics.
-pub fn window_fields(dir: &Path, metrics: &Metrics) -> Result<(Scenario, Fields), RunError> {
+pub fn window_fields(dir: &Path, metrics: &Metrics) -> Result<(Scenario, Fields), PointError> {
     let scenario = Scenario::from_file(&RunDir::new(dir).scenario())?;
     let avg = load_blocks(dir, &scenario)?;
     let st = avg.state();

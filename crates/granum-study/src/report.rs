@@ -16,7 +16,6 @@ use granum_plot::{
     StudyReport,
 };
 
-use crate::analysis::{normalised_strain_rate, AnalysisOptions};
 use crate::campaign::{
     collect_rows_replicated, read_metrics, write_csv, CampaignError, Friction, NamedPoint, Plan,
     Preset, StudyRow, STUDY_CSV,
@@ -24,6 +23,7 @@ use crate::campaign::{
 use crate::findings::{findings, Measure};
 use crate::fit::MasterCurve;
 use crate::point::{window_fields, xz_fields};
+use granum_analysis::{normalised_strain_rate, AnalysisOptions};
 
 /// File of the master-curve fit.
 pub const MASTER_CURVE_FILE: &str = "master_curve.json";

@@ -63,7 +63,7 @@ use std::time::{Instant, SystemTime, UNIX_EPOCH};
 /// The argument text replaced by the point directory.
 pub const DIR_PLACEHOLDER: &str = "{dir}";
 /// Log of a point's command (stdout and stderr, appended), inside the point directory.
-pub use crate::rundir::POINT_LOG;
+pub use granum_run::rundir::POINT_LOG;
 /// Folder of the SLURM files inside the study directory.
 pub const SLURM_DIR: &str = "slurm";
 /// SLURM job-array script name.
@@ -611,7 +611,7 @@ impl Slurm {
         );
         s += &format!(
             "echo \"job=${{SLURM_ARRAY_JOB_ID:-?}} task=$TASK exit=$RC start=$START end=$(date +%s) host=${{HOSTNAME:-?}}\" > \"$POINT_DIR/{}\"\n",
-            crate::rundir::TASK_RECORD
+            granum_run::rundir::TASK_RECORD
         );
         s += &format!(
             "[ \"$RC\" = 0 ] || echo \"=== slurm task $TASK: the point's command failed with exit $RC ===\" >> \"$POINT_DIR/{POINT_LOG}\"\n"

@@ -18,7 +18,7 @@
 //! wall time of the finished ones (else the sizing model's time at the recorded speed);
 //! the sum is divided by the number of points running at once.
 
-use crate::rundir::RunDir;
+use granum_run::rundir::RunDir;
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -27,13 +27,13 @@ use std::time::{SystemTime, UNIX_EPOCH};
 use serde::Serialize;
 
 use crate::campaign::{is_done, Plan};
-use crate::rundir::POINT_LOG;
 use crate::slurm_queue::{QueueError, TaskState};
 use crate::study_record::StudyRecord;
+use granum_run::rundir::POINT_LOG;
 
 /// Lock file of a point being run (see [`crate::lock`]).
 pub use crate::lock::POINT_LOCK;
-pub use crate::rundir::TASK_RECORD;
+pub use granum_run::rundir::TASK_RECORD;
 
 /// A point's state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -220,7 +220,7 @@ fn progress_fraction(dir: &Path, plan_scenario: &granum_io::scenario::Scenario) 
     // the last complete row (a running point may be writing the next one)
     let last_line = text.lines().rfind(|l| !l.is_empty())?;
     let header = text.lines().next()?;
-    let last = crate::timeseries::parse(&format!("{header}\n{last_line}\n"), &path)
+    let last = granum_run::timeseries::parse(&format!("{header}\n{last_line}\n"), &path)
         .ok()?
         .pop()?;
     let (stage, t) = (last.stage.as_str(), last.time);
@@ -296,7 +296,9 @@ pub fn study_status(
         }
         if is_done(&dir) {
             p.state = State::Done;
-            p.elapsed_s = crate::run::read_summary(&dir).ok().map(|r| r.wall_seconds);
+            p.elapsed_s = granum_run::run::read_summary(&dir)
+                .ok()
+                .map(|r| r.wall_seconds);
             p.detail = "metrics.json written".into();
         } else if let Some(owner) = crate::lock::holder(&dir.join(POINT_LOCK)) {
             p.state = State::Running;

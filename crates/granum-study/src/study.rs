@@ -7,24 +7,25 @@
 //! the commands it hands to the schedulers (its own `run-point` and
 //! `study --collect`) are its business.
 
-use crate::rundir::RunDir;
+use granum_run::rundir::RunDir;
 use std::path::{Path, PathBuf};
 
 use granum_io::scenario::{Scenario, ScenarioError};
 
-use crate::analysis::Metrics;
 use crate::campaign::{
     replica_dir, Campaign, CampaignError, NamedPoint, Plan, PointParams, Preset, BED_DIR,
     PARAMS_FILE,
 };
 use crate::layout::{choose_split, Split};
 use crate::lock::{DirLock, LockError, POINT_LOCK};
+use crate::point::PointError;
 use crate::report::ReportError;
-use crate::run::{ProgressInfo, RunError, RunOptions};
 use crate::scheduler::{PointCommand, SchedulerError, Slurm};
 use crate::sizing::{job_size, JobSize, Limit, SizingError};
 use crate::status::StudyStatus;
 use crate::study_record::{RecordError, StudyRecord, Submission};
+use granum_analysis::Metrics;
+use granum_run::run::{ProgressInfo, RunOptions};
 
 /// Errors of the study's steps.
 #[derive(Debug, thiserror::Error)]
@@ -64,7 +65,7 @@ pub enum StudyError {
         /// The point directory.
         dir: PathBuf,
         /// Cause.
-        source: RunError,
+        source: PointError,
     },
     /// A shared bed could not be made.
     #[error("shared bed {dir}: {source}")]
@@ -72,7 +73,7 @@ pub enum StudyError {
         /// The bed directory.
         dir: PathBuf,
         /// Cause.
-        source: RunError,
+        source: PointError,
     },
     /// A point starts from a shared bed that is not there.
     #[error(
@@ -217,7 +218,7 @@ pub fn prepare_shared_beds(
     for r in 0..replicas.max(1) {
         let bed = replica_dir(out, r).join(BED_DIR);
         if RunDir::new(&bed)
-            .stage_file(crate::cell::Stage::Fill)
+            .stage_file(granum_run::cell::Stage::Fill)
             .is_file()
         {
             continue;

@@ -1,14 +1,14 @@
 //! Every input format gives granum's own fields: the reference state
 //! (bench/lammps/settled.data, full contact law) runs a few steps, its frames
 //! are written as a LAMMPS dump, MercuryDPM `.data`/`.fstat` and plain CSV
-//! (granum_study::export), read back through granum-ingest and
+//! (granum_run::export), read back through granum-ingest and
 //! coarse-grained; the fields must equal those of the engine's own samples
 //! up to rounding (the numbers are written exactly, so what differs is the
 //! readers' geometry: masses from a density, forces from f_n n + f_t t,
 //! contact points from positions).
 
 use granum_io::lammps::LammpsData;
-use granum_study::bench_ingest::ingest_rates;
+use granum_run::bench_ingest::ingest_rates;
 
 #[test]
 fn lammps_mercury_and_plain_frames_give_granums_own_fields() {

@@ -4,8 +4,8 @@
 //! bed; the density vanishes above the bed.
 
 use granum_io::scenario::{Preset, WindowStart};
+use granum_run::run::RunOptions;
 use granum_study::point::{run_point, window_fields, xz_fields};
-use granum_study::run::RunOptions;
 
 #[test]
 fn t15_direction_conventions_in_the_cell() {

@@ -2,9 +2,9 @@
 //! enums, parsed by clap into the library's types.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use granum_run::cell::Stage;
+use granum_run::reference::{BenchModel, KernelChoice};
 use granum_study::campaign::{Campaign, NamedPoint};
-use granum_study::cell::Stage;
-use granum_study::reference::{BenchModel, KernelChoice};
 use granum_study::sizing::Limit;
 use std::path::PathBuf;
 use std::str::FromStr;

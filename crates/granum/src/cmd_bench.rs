@@ -47,7 +47,7 @@ fn engine(a: EngineBenchArgs) -> Result<()> {
 
 fn cg(a: CgBenchArgs) -> Result<()> {
     let data = read_data(&a.lammps_data)?;
-    let r = granum_study::bench::cg_overhead(&data, a.every, a.samples, a.threads)?;
+    let r = granum_run::bench::cg_overhead(&data, a.every, a.samples, a.threads)?;
     println!(
         "coarse graining on the fly: {:.1} ms per sample ({} particles, {} contacts, 50 x 50 XZ grid), \
          simulation {:.2} s per {} steps: overhead {:.2}% ({} thread(s))",
@@ -75,7 +75,7 @@ fn cell(a: CellBenchArgs) -> Result<()> {
     for &t in &a.threads {
         for k in &a.kernels {
             let r = match (&data, &a.from) {
-                (Some(data), _) => granum_study::bench::cell_speed(
+                (Some(data), _) => granum_run::bench::cell_speed(
                     data,
                     model,
                     t,
@@ -85,7 +85,7 @@ fn cell(a: CellBenchArgs) -> Result<()> {
                     k.choice(),
                 )?,
                 (None, Some(f)) => {
-                    granum_study::bench::state_speed(f, t, a.steps, a.warmup, k.choice(), a.skin)?
+                    granum_run::bench::state_speed(f, t, a.steps, a.warmup, k.choice(), a.skin)?
                 }
                 (None, None) => unreachable!("clap requires --lammps-data or --from"),
             };
@@ -132,9 +132,8 @@ fn ingest(a: IngestBenchArgs) -> Result<()> {
         a.warmup,
         dir.display()
     );
-    let rates = granum_study::bench_ingest::ingest_rates(
-        &data, a.frames, a.every, a.warmup, a.width, &dir,
-    )?;
+    let rates =
+        granum_run::bench_ingest::ingest_rates(&data, a.frames, a.every, a.warmup, a.width, &dir)?;
     for r in rates {
         println!(
             "{:<8} {} frames, {:.3} s: {:.2} frames/s, {:.1} MB ({:.1} MB/s); largest difference to granum's own fields {:.2e} (relative, in {})",

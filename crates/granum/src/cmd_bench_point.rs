@@ -5,8 +5,8 @@
 
 use crate::args::{Mu, PointBenchArgs};
 use anyhow::Result;
+use granum_run::run::StagePhases;
 use granum_study::bench::{periodic_rate, PointBench};
-use granum_study::run::StagePhases;
 
 fn fmt_secs(s: f64) -> String {
     if s >= 3600.0 {

@@ -3,9 +3,9 @@
 
 use crate::args::{AnalyzeArgs, CgArgs};
 use anyhow::{bail, Result};
-use granum_study::cgrun::{coarse_grain_again, CgOverrides};
-use granum_study::foreign::{coarse_grain_foreign, write_foreign_fields, ForeignCg};
-use granum_study::rundir::RunDir;
+use granum_run::cgrun::{coarse_grain_again, CgOverrides};
+use granum_run::foreign::{coarse_grain_foreign, write_foreign_fields, ForeignCg};
+use granum_run::rundir::RunDir;
 
 /// `granum cg DIR`, or `granum cg --lammps/--mercury/--plain ... --out DIR`.
 pub fn cg(a: CgArgs) -> Result<()> {

@@ -1,12 +1,12 @@
 //! `granum convert IN OUT`: LAMMPS data files <-> granum states and ParaView
-//! (see `granum_study::convert` for the formats).
+//! (see `granum_run::convert` for the formats).
 
 use crate::args::ConvertArgs;
 use anyhow::Result;
 
 /// `granum convert IN OUT`.
 pub fn convert(a: ConvertArgs) -> Result<()> {
-    let c = granum_study::convert::convert(&a.input, &a.output)?;
+    let c = granum_run::convert::convert(&a.input, &a.output)?;
     eprintln!(
         "wrote {} particles ({} free) to {}",
         c.particles,

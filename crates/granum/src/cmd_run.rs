@@ -4,9 +4,9 @@ use crate::args::{Mu, PresetArgs, RunArgs, StopStage};
 use crate::progress::Progress;
 use anyhow::{bail, Context, Result};
 use granum_io::scenario::preset_toml;
-use granum_study::cell::Stage;
+use granum_run::cell::Stage;
+use granum_run::run::RunOptions;
 use granum_study::point::{RunTarget, ScenarioSource};
-use granum_study::run::RunOptions;
 
 /// `granum preset NAME`.
 pub fn preset(a: PresetArgs) -> Result<()> {
@@ -38,7 +38,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     let until = a.until.map(StopStage::stage);
     let dir = target.dir.clone();
     let mut prog = Progress::new(&target.scenario.name);
-    let mut cb = |p: &granum_study::run::ProgressInfo| prog.show(p);
+    let mut cb = |p: &granum_run::run::ProgressInfo| prog.show(p);
     let mut note = |m: &str| eprintln!("{m}");
     let opts = RunOptions {
         threads: a.threads,
@@ -51,17 +51,17 @@ pub fn run(a: RunArgs) -> Result<()> {
     let metrics = granum_study::point::run_point(&dir, &target.scenario, opts)
         .with_context(|| format!("run in {}", dir.display()))?;
     prog.finish();
-    if !granum_study::run::is_finished(&dir) {
+    if !granum_run::run::is_finished(&dir) {
         eprintln!(
             "stopped after the {} stage; its state is {} (continue with `granum run --resume {}`, \
              or start other runs from it with --from)",
             until.map(|s| s.name()).unwrap_or("current"),
-            granum_study::run::stage_file(&dir, until.unwrap_or(Stage::Fill)).display(),
+            granum_run::run::stage_file(&dir, until.unwrap_or(Stage::Fill)).display(),
             dir.display()
         );
         return Ok(());
     }
-    let s = granum_study::run::read_summary(&dir)?;
+    let s = granum_run::run::read_summary(&dir)?;
     eprintln!(
         "done: {} free + {} fixed particles ({} taken out of the rough walls), bed height {:.2} d, {:.1} s wall time, {:.3e} particle-steps/s, digest {}",
         s.n_free, s.n_fixed, s.removed_from_walls, s.bed_height, s.wall_seconds, s.particle_steps_per_second, s.state_digest

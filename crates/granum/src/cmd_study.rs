@@ -30,7 +30,7 @@ pub fn run_point(a: RunPointArgs) -> Result<()> {
     let lock = job.lock()?;
     note_stale(&lock);
     let mut prog = crate::progress::Progress::new(&job.params.dir);
-    let mut cb = |p: &granum_study::run::ProgressInfo| prog.show(p);
+    let mut cb = |p: &granum_run::run::ProgressInfo| prog.show(p);
     let mut note = |m: &str| eprintln!("{m}");
     let m = job.run(&lock, a.threads, Some(&mut cb), Some(&mut note), None)?;
     prog.finish();

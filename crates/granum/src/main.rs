@@ -58,7 +58,7 @@ mod tests {
     #[test]
     fn causes_are_shown_once() {
         let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
-        let e = anyhow::Error::new(granum_study::run::RunError::Io {
+        let e = anyhow::Error::new(granum_run::run::RunError::Io {
             path: "x/run.json".into(),
             source: io,
         })

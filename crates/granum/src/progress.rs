@@ -1,7 +1,7 @@
 //! Progress display: a line rewritten in place on a terminal, a plain line
 //! every few seconds otherwise.
 
-use granum_study::run::ProgressInfo;
+use granum_run::run::ProgressInfo;
 use std::io::{IsTerminal, Write};
 use std::time::Instant;
 
@@ -35,7 +35,7 @@ impl Progress {
             self.label,
             p.stage.name(),
             p.stage_time,
-            if p.stage == granum_study::cell::Stage::Shear {
+            if p.stage == granum_run::cell::Stage::Shear {
                 format!("{:.0}", p.stage_target)
             } else {
                 format!("<={:.0}", p.stage_target)

@@ -4,14 +4,14 @@
 use std::fs;
 use std::path::Path;
 
-use crate::analysis::Metrics;
+use granum_analysis::Metrics;
 
 use super::error::{io_err, CampaignError};
 
 /// Marker written last, when the point's products are complete.
-pub use crate::rundir::DONE as DONE_MARKER;
+pub use granum_run::rundir::DONE as DONE_MARKER;
 /// File with a point's analysis products.
-pub use crate::rundir::METRICS as METRICS_FILE;
+pub use granum_run::rundir::METRICS as METRICS_FILE;
 
 /// Whether a point directory holds finished products: the [`DONE_MARKER`] file exists
 /// and [`METRICS_FILE`] parses as [`Metrics`].

@@ -13,7 +13,7 @@ use super::coef::{Coef, Friction};
 use super::error::{io_err, CampaignError};
 
 /// File with a point's parameters.
-pub use crate::rundir::PARAMS as PARAMS_FILE;
+pub use granum_run::rundir::PARAMS as PARAMS_FILE;
 
 /// A named point of a campaign, e.g. `B_1`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

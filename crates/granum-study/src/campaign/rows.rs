@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use crate::analysis::Metrics;
+use granum_analysis::Metrics;
 
 use super::campaigns::Campaign;
 use super::coef::{Coef, Friction};
@@ -356,7 +356,7 @@ pub fn collect_rows_replicated(plan: &Plan, study_dir: &Path, replicas: u32) -> 
             row.skew_aligned_err = err_of_mean(|r| r.skew_aligned_err);
             let sd = |get: fn(&StudyRow) -> Option<f64>| -> Option<f64> {
                 let v: Vec<f64> = done.iter().filter_map(|r| get(r)).collect();
-                crate::analysis::mean_std_err(&v).and_then(|(_, s, _)| s)
+                granum_analysis::mean_std_err(&v).and_then(|(_, s, _)| s)
             };
             row.replicas = Some(k);
             row.s_replica_sd = sd(|r| r.s_over_d);

@@ -1,9 +1,9 @@
 //! Steady-state detection on synthetic block series.
 
-use granum_rng::SplitMix64;
-use granum_study::analysis::steady::{
+use granum_analysis::steady::{
     detect_steady, BlockSeries, SteadyError, SteadyOptions, SteadyOutcome,
 };
+use granum_rng::SplitMix64;
 
 /// splitmix64 + Box–Muller: deterministic standard normal deviates.
 struct Normal(SplitMix64);

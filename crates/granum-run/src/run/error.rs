@@ -6,7 +6,7 @@ use granum_io::container::{ContainerError, DecodeError};
 
 use crate::checkpoint::StateError;
 
-/// Errors of a run, of a point's products and of their re-analysis.
+/// Errors of a run and of its products.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// The engine stopped (unstable step, lost particle, …).
@@ -102,29 +102,9 @@ pub enum RunError {
         /// What is wrong with it.
         problem: String,
     },
-    /// A field the analysis needs is not among the CG fields.
-    #[error("field {0} missing")]
-    MissingField(&'static str),
-    /// The steady-state detection got malformed series.
-    #[error(transparent)]
-    Steady(#[from] crate::analysis::steady::SteadyError),
-    /// The fields could not be analysed.
-    #[error(transparent)]
-    Analysis(#[from] crate::analysis::AnalysisError),
-    /// A point's files could not be written or read.
-    #[error(transparent)]
-    Campaign(#[from] crate::campaign::CampaignError),
     /// The fields could not be written.
     #[error(transparent)]
     Fields(#[from] crate::fields_out::FieldsOutError),
-    /// A directory is not that of a finished run.
-    #[error("{dir} is not a finished run: {source}")]
-    NotFinished {
-        /// The directory.
-        dir: PathBuf,
-        /// Why its summary could not be read.
-        source: Box<RunError>,
-    },
     /// A run stored no samples to coarse-grain again.
     #[error(
         "{dir} has no stored samples ({path}): run with `output.store_samples = true` in the scenario"
@@ -134,12 +114,6 @@ pub enum RunError {
         dir: PathBuf,
         /// The sample file looked for.
         path: PathBuf,
-    },
-    /// A shared bed's fill ended without its stage file.
-    #[error("{dir}: the bed was not made (no stage file after the fill)")]
-    BedNotMade {
-        /// The bed directory.
-        dir: PathBuf,
     },
 }
 

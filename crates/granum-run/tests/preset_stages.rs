@@ -9,8 +9,8 @@
 //! limit.
 
 use granum_io::scenario::Preset;
-use granum_study::cell::{CellRun, Progress, Stage, POUR_OVERLAP_FRACTION};
-use granum_study::run::cell_spec;
+use granum_run::cell::{CellRun, Progress, Stage, POUR_OVERLAP_FRACTION};
+use granum_run::run::cell_spec;
 
 /// Advances `steps` steps, expecting no stop and no end of stage; returns the
 /// largest particle speed and the largest overlap ratio seen at the checks.

@@ -1,7 +1,7 @@
 //! Rows without a shear band are reported, skipped in S/d, and a window without any
 //! band is an error.
 
-use granum_study::analysis::{
+use granum_analysis::{
     analyse_fields, analyse_run, normalised_strain_rate, shear_band, AnalysisError,
     AnalysisOptions, UndefinedReason, XzFields,
 };

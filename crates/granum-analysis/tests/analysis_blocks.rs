@@ -1,9 +1,7 @@
 //! Error bars from block averages, against hand-computed values, and the
 //! `metrics.json` round trip.
 
-use granum_study::analysis::{
-    analyse_run, AnalysisError, AnalysisOptions, Estimate, Metrics, XzFields,
-};
+use granum_analysis::{analyse_run, AnalysisError, AnalysisOptions, Estimate, Metrics, XzFields};
 
 fn grid() -> (Vec<f64>, Vec<f64>) {
     (

@@ -3,8 +3,8 @@
 //! accumulator as an uninterrupted one.
 
 use granum_io::scenario::{Preset, WindowStart};
-use granum_study::cgrun::{coarse_grain_stored, CgSampler, CgSettings};
-use granum_study::run::{run_cell, RunOptions, RunOutcome};
+use granum_run::cgrun::{coarse_grain_stored, CgSampler, CgSettings};
+use granum_run::run::{run_cell, RunOptions, RunOutcome};
 
 fn scenario() -> granum_io::scenario::Scenario {
     let mut s = Preset::Smoke.scenario();

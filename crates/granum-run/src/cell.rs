@@ -79,7 +79,7 @@ pub struct CellSpec {
     pub seed: u64,
     /// Keep flow particles that enter the rough wall layer (the reference
     /// code's drivers delete none); by default they are taken out (see
-    /// [`remove_trapped`]).
+    /// `remove_trapped`).
     pub keep_trapped: bool,
 }
 

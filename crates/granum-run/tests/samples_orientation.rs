@@ -3,7 +3,7 @@
 
 use granum_cg::ContactKind;
 use granum_dem::*;
-use granum_study::samples::SampleBuffers;
+use granum_run::samples::SampleBuffers;
 
 fn sim_across_boundary(fixed_first: bool) -> Simulation {
     let l = 6.0;

@@ -6,7 +6,7 @@
 
 use granum_io::container;
 use granum_io::scenario::{Preset, Scenario};
-use granum_study::run::{
+use granum_run::run::{
     run_cell, NoSampler, RunOptions, RunOutcome, CHECKPOINT_KIND, CHECKPOINT_VERSION,
 };
 use std::path::Path;

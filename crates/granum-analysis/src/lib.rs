@@ -1,4 +1,11 @@
-//! Analysis of one run from its time-averaged XZ fields (docs/physics.md §4.5, §6 items 3, 5–7).
+//! granum-analysis: the analysis of one run from its time-averaged XZ fields
+//! (docs/physics.md §4.5, §6 items 3, 5–7): one run's fields to its metrics.
+//!
+//! What it uses: nothing of granum (plain numbers in, plain numbers out; serde
+//! for the metrics' JSON form).
+//!
+//! What uses it: `granum-study` (a point's metrics, the results table, the
+//! report's fields), the `granum` CLI (`granum analyse`) and the Python package.
 //!
 //! Input is a plain [`XzFields`]: grid coordinates and row-major fields, value at
 //! `(x[ix], z[iz])` stored at index `iz * nx + ix` (x runs fastest). Nothing here reads
@@ -40,6 +47,8 @@
 //! band row by row (`band`), the measures of one set of fields (`measure`), the
 //! block-level and centre-aligned views (`wander`) and the products of a run
 //! (`metrics`). Everything is re-exported here.
+
+#![warn(missing_docs)]
 
 mod band;
 mod fields;

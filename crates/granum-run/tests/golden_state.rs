@@ -12,9 +12,9 @@
 //! the new ones).
 
 use granum_io::scenario::Preset;
-use granum_study::cell::{CellRun, Progress};
-use granum_study::checkpoint::state_digest;
-use granum_study::run::cell_spec;
+use granum_run::cell::{CellRun, Progress};
+use granum_run::checkpoint::state_digest;
+use granum_run::run::cell_spec;
 
 /// Pinned on x86_64 with the AVX2 lane kernel and on the scalar path alike
 /// (they are bit-identical by construction).

@@ -7,9 +7,9 @@
 //! ended a stage one step late would differ here.
 
 use granum_io::scenario::Preset;
-use granum_study::cell::{CellRun, Progress, Stage};
-use granum_study::checkpoint::state_digest;
-use granum_study::run::cell_spec;
+use granum_run::cell::{CellRun, Progress, Stage};
+use granum_run::checkpoint::state_digest;
+use granum_run::run::cell_spec;
 
 /// Each stage's end (stage, step count, time bits, settled) and the final
 /// state digest of a smoke cell run to its end, `chunk` steps per call.

@@ -1,9 +1,7 @@
 //! √K2/p profile and its maxima on synthetic skew fields with known values
 //! (docs/physics.md §4.5 items 2, 3, 7; §6 items 5, 6).
 
-use granum_study::analysis::{
-    analyse_fields, skew_ratio, AnalysisError, AnalysisOptions, XzFields,
-};
+use granum_analysis::{analyse_fields, skew_ratio, AnalysisError, AnalysisOptions, XzFields};
 
 fn grid() -> (Vec<f64>, Vec<f64>) {
     (

@@ -2,7 +2,7 @@
 //! kill-and-resume bit-identity.
 
 use granum_io::scenario::{Preset, Scenario};
-use granum_study::run::{read_summary, run_cell, NoSampler, RunOptions, RunOutcome};
+use granum_run::run::{read_summary, run_cell, NoSampler, RunOptions, RunOutcome};
 
 fn smoke(shear_time: f64) -> Scenario {
     let mut s = Preset::Smoke.scenario();
@@ -12,16 +12,16 @@ fn smoke(shear_time: f64) -> Scenario {
 }
 
 /// The cell state in `dir`'s current checkpoint.
-fn checkpoint_state(dir: &std::path::Path) -> granum_study::cell::CellState {
+fn checkpoint_state(dir: &std::path::Path) -> granum_run::cell::CellState {
     let bytes = granum_io::container::read(
         &dir.join("checkpoint.bin"),
-        granum_study::run::CHECKPOINT_KIND,
-        &[granum_study::run::CHECKPOINT_VERSION],
+        granum_run::run::CHECKPOINT_KIND,
+        &[granum_run::run::CHECKPOINT_VERSION],
     )
     .unwrap();
     let mut d = granum_io::container::Decoder::new(&bytes);
     let _ = d.get_str().unwrap();
-    granum_study::checkpoint::decode_cell_state(&mut d).unwrap()
+    granum_run::checkpoint::decode_cell_state(&mut d).unwrap()
 }
 
 #[test]
@@ -33,7 +33,7 @@ fn smoke_preset_end_to_end_physics() {
         panic!("run did not finish")
     };
     // the final state, from the last checkpoint
-    let spec = granum_study::run::cell_spec(&scn, 1);
+    let spec = granum_run::run::cell_spec(&scn, 1);
     let st = checkpoint_state(dir.path());
     let p = &st.sim.particles;
     let (hw, v) = (0.5 * spec.width, spec.wall_velocity);
@@ -136,12 +136,12 @@ fn kill_and_resume_is_bit_identical() {
         // what `bench cell --from` steps: the saved state, restored as it is
         let saved = checkpoint_state(dir.path());
         let (own, restored) =
-            granum_study::run::read_state(&dir.path().join("checkpoint.bin"), 2).unwrap();
+            granum_run::run::read_state(&dir.path().join("checkpoint.bin"), 2).unwrap();
         assert_eq!(own, scn, "the state's own scenario");
         assert_eq!(restored.stage, saved.stage);
         assert_eq!(
-            granum_study::checkpoint::state_digest(&restored.sim.state()),
-            granum_study::checkpoint::state_digest(&saved.sim),
+            granum_run::checkpoint::state_digest(&restored.sim.state()),
+            granum_run::checkpoint::state_digest(&saved.sim),
             "read_state after checkpoint {k}"
         );
         let RunOutcome::Finished(b) =
@@ -175,8 +175,8 @@ fn a_cancelled_run_keeps_its_last_step_and_resumes_bit_identically() {
     let dir = tempfile::tempdir().unwrap();
     let cancel = AtomicBool::new(false);
     let mut stopped_at = None;
-    let mut cb = |p: &granum_study::run::ProgressInfo| {
-        if p.stage == granum_study::cell::Stage::Shear && p.stage_time > 13.0 {
+    let mut cb = |p: &granum_run::run::ProgressInfo| {
+        if p.stage == granum_run::cell::Stage::Shear && p.stage_time > 13.0 {
             stopped_at.get_or_insert(p.stage_time);
             cancel.store(true, Ordering::Relaxed);
         }
@@ -262,7 +262,7 @@ fn shear_stage_starts_at_time_zero_and_lasts_shear_time() {
     };
     let err = run_cell(again.path(), &scn, &mut NoSampler, opts).unwrap_err();
     assert!(
-        matches!(&err, granum_study::run::RunError::FromFinished { path } if *path == from),
+        matches!(&err, granum_run::run::RunError::FromFinished { path } if *path == from),
         "{err}"
     );
     assert!(err.to_string().contains("finished run"), "{err}");
@@ -272,7 +272,7 @@ fn shear_stage_starts_at_time_zero_and_lasts_shear_time() {
 /// only in comments resumes; one of another scenario does not.
 #[test]
 fn a_checkpoint_matches_its_scenario_by_values_not_by_text() {
-    use granum_study::run::same_scenario;
+    use granum_run::run::same_scenario;
     let scn = smoke(40.0);
     let text = scn.resolved_toml();
     let commented: String = text
@@ -301,7 +301,7 @@ fn a_checkpoint_matches_its_scenario_by_values_not_by_text() {
 fn the_phase_times_count_each_stages_list_builds() {
     let scn = smoke(5.0);
     let dir = tempfile::tempdir().unwrap();
-    let mut phases = granum_study::run::PhaseTimes::default();
+    let mut phases = granum_run::run::PhaseTimes::default();
     let opts = RunOptions {
         phases: Some(&mut phases),
         ..Default::default()
@@ -339,7 +339,7 @@ fn the_phase_times_count_each_stages_list_builds() {
 
 #[test]
 fn bench_cell_from_a_state_takes_another_skin() {
-    use granum_study::reference::KernelChoice;
+    use granum_run::reference::KernelChoice;
     let scn = smoke(40.0);
     let dir = tempfile::tempdir().unwrap();
     // stop at the first checkpoint (the end of the walls stage): the fill's
@@ -351,7 +351,7 @@ fn bench_cell_from_a_state_takes_another_skin() {
     run_cell(dir.path(), &scn, &mut NoSampler, opts).unwrap();
     let state = dir.path().join("checkpoint.bin");
     let speed = |skin| {
-        granum_study::bench::state_speed(&state, 1, 400, 0, KernelChoice::Lanes, skin).unwrap()
+        granum_run::bench::state_speed(&state, 1, 400, 0, KernelChoice::Lanes, skin).unwrap()
     };
     let (own, wide) = (speed(None), speed(Some(1.0)));
     assert!(own.list_builds >= 4, "{} builds", own.list_builds);
@@ -377,12 +377,12 @@ fn keep_trapped_keeps_every_flow_particle() {
         else {
             panic!("run did not finish")
         };
-        let ts = granum_study::timeseries::read(&dir.path().join("timeseries.csv")).unwrap();
+        let ts = granum_run::timeseries::read(&dir.path().join("timeseries.csv")).unwrap();
         (sum, checkpoint_state(dir.path()), ts)
     };
     let (a, _, ts_a) = run(&removed);
     let (b, st, ts_b) = run(&kept);
-    let spec = granum_study::run::cell_spec(&kept, 1);
+    let spec = granum_run::run::cell_spec(&kept, 1);
     assert!(spec.keep_trapped);
     // the smoke bed traps some: otherwise this test would test nothing
     assert!(
@@ -409,7 +409,7 @@ fn keep_trapped_keeps_every_flow_particle() {
     assert_eq!(b.in_walls_at_end, inside);
     assert_eq!(ts_b.last().unwrap().in_walls as usize, inside);
     // the time series counts them: some sit in the walls while they are kept
-    let most = |ts: &[granum_study::timeseries::TimeseriesRow]| {
+    let most = |ts: &[granum_run::timeseries::TimeseriesRow]| {
         ts.iter()
             .filter(|r| r.stage == "shear")
             .map(|r| r.in_walls)

@@ -1,7 +1,7 @@
 //! docs/physics.md §5 T14: the shear-band width estimator on synthetic fields, on the
 //! study's CG grid x_i = −14.7 + 0.6 i, z_j = 0.3 + 0.6 j (i, j = 0..49).
 
-use granum_study::analysis::{
+use granum_analysis::{
     analyse_fields, band_in_row, central_difference_dvydx, shear_band, AnalysisOptions,
     PeakEstimate, XzFields,
 };

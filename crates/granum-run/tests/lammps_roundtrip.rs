@@ -1,7 +1,7 @@
 //! LAMMPS data import/export round trip on the speed reference state
 //! (bench/lammps/settled.data, described in bench/lammps/README.md).
 
-use granum_study::reference::{lammps_from_particles, particles_from_lammps};
+use granum_run::reference::{lammps_from_particles, particles_from_lammps};
 
 #[test]
 fn reference_state_round_trips_through_granum_particles() {
