@@ -4,8 +4,8 @@
 //! What it uses: nothing of granum (plain numbers in, plain numbers out; serde
 //! for the metrics' JSON form).
 //!
-//! What uses it: `granum-study` (a point's metrics, the results table, the
-//! report's fields), the `granum` CLI (`granum analyse`) and the Python package.
+//! What uses it: `granum-campaign` (a point's metrics in the results table)
+//! and `granum-study` (a point's analysis, the report's fields).
 //!
 //! Input is a plain [`XzFields`]: grid coordinates and row-major fields, value at
 //! `(x[ix], z[iz])` stored at index `iz * nx + ix` (x runs fastest). Nothing here reads

@@ -7,8 +7,8 @@
 //!   metrics and summary;
 //! - [`cg::coarse_grain`] and [`cg::TimeAverage`]: granum-cg on frames given
 //!   as NumPy arrays;
-//! - [`run::run`] and [`study::study`]: granum-study's cell run and
-//!   parameter study, off the GIL, with progress and Ctrl-C (see [`runner`]).
+//! - [`run::run`] and [`study::study`]: granum-run's cell run and
+//!   granum-study's parameter study, off the GIL, with progress and Ctrl-C (see [`runner`]).
 //!
 //! The Python-facing documentation is in the docstrings, `granum.pyi` and
 //! `docs/python.md`.

@@ -3,7 +3,7 @@
 //! progress callback and checks for Ctrl-C.
 //!
 //! Stopping: Ctrl-C or a raising callback sets the stop flag, which the
-//! workers hand to granum-study's run loop as `RunOptions::cancel`; the run
+//! workers hand to granum-run's run loop as `RunOptions::cancel`; the run
 //! writes a checkpoint at the step it has reached and returns, so running it
 //! again continues from exactly there. Work between runs checks
 //! [`Hook::stopping`].

@@ -2,19 +2,17 @@
 //! points run on worker threads, then the study table.
 //!
 //! The directory layout, the point parameters, the run order, the table and
-//! the lock files are granum-study's and the command line's, so a study
-//! started here can be continued, inspected (`granum study --status`) or
+//! the lock files are granum-campaign's and granum-study's, as for the
+//! command line, so a study started here can be continued, inspected (`granum study --status`) or
 //! given its figures (`granum study --collect`) by the command line, and the
-//! other way round. Beyond calls into granum-study this file holds only what
+//! other way round. Beyond calls into those crates this file holds only what
 //! Python needs: the worker threads with progress and Ctrl-C, and the
 //! conversion of the table to dicts.
 
 use crate::runner::{eprint_py, run_workers, Ended, Hook, Reporter};
+use granum_campaign::{replica_dir, Campaign, Cell, NamedPoint, Plan, Preset, StudyRow, BED_DIR};
 use granum_run::run::RunOptions;
 use granum_run::rundir::RunDir;
-use granum_study::campaign::{
-    replica_dir, Campaign, Cell, NamedPoint, Plan, Preset, StudyRow, BED_DIR,
-};
 use granum_study::study::PointJob;
 use granum_study::study_record::StudyRecord;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};

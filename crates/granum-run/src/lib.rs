@@ -16,8 +16,9 @@
 //! `granum-io` (scenarios, containers, writers), `granum-ingest` (other codes'
 //! files) and `granum-rng`.
 //!
-//! What uses it: `granum-analysis` (the products of a run), `granum-study`
-//! (a point of a study is one run), the `granum` CLI and the Python package.
+//! What uses it: `granum-campaign` (the names of a point directory's files),
+//! `granum-study` (a point of a study is one run), the `granum` CLI and the
+//! Python package.
 //!
 //! ```text
 //! Scenario -> cell_spec -> CellRun (stages) -> run dir: timeseries.csv,

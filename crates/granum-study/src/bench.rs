@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use granum_io::scenario::Scenario;
 
-use crate::campaign::{Plan, Preset};
+use granum_campaign::{Plan, Preset};
 pub use granum_run::bench::{
     cell_speed, cg_overhead, peak_rss_bytes, state_speed, BenchError, CellSpeed, CgOverhead,
 };

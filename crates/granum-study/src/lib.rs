@@ -1,17 +1,16 @@
 //! granum-study: the parameter study of the split-bottom cell, from its
 //! plan to the data of its report.
 //!
-//! What it does: the study as data ([`campaign`]: campaigns A-F, presets, the expansion into points,
-//! the results table), one point from start to products ([`point`]), the
+//! What it does: one point from start to products ([`point`]), the
 //! plan written to disk and run ([`study`], [`study_record`], [`layout`]),
 //! the local and SLURM schedulers ([`scheduler`], [`slurm_queue`]), the
 //! status of a study ([`status`]), locks ([`lock`]), sizing of jobs
-//! ([`sizing`]), the master-curve fit and the findings of a set of runs
-//! ([`fit`], [`findings`]), the report's data ([`report`]) and the timing of
+//! ([`sizing`]), the report's data ([`report`]) and the timing of
 //! a study point ([`mod@bench`]).
 //!
 //! What it uses: `granum-run` (one run of the cell), `granum-analysis` (one
-//! run's fields to its metrics), `granum-io` and
+//! run's fields to its metrics), `granum-campaign` (the study as data, the
+//! fit and the findings), `granum-io` and
 //! `granum-plot` (the report's figures).
 //!
 //! What uses it: the `granum` CLI and the Python package.
@@ -22,9 +21,6 @@
 #![warn(missing_docs)]
 
 pub mod bench;
-pub mod campaign;
-pub mod findings;
-pub mod fit;
 pub mod layout;
 pub mod lock;
 pub mod point;

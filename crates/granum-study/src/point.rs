@@ -37,7 +37,7 @@ pub enum PointError {
     Analysis(#[from] granum_analysis::AnalysisError),
     /// A point's files could not be written or read.
     #[error(transparent)]
-    Campaign(#[from] crate::campaign::CampaignError),
+    Campaign(#[from] granum_campaign::CampaignError),
     /// A field the analysis needs is not among the CG fields.
     #[error("field {0} missing")]
     MissingField(&'static str),
@@ -371,7 +371,7 @@ pub fn analyse_point(
     m.steady = Some(decision);
     m.wall_time_s = Some(summary.wall_seconds);
     write_fields(dir, &fields, scenario)?;
-    crate::campaign::write_metrics_and_mark_done(dir, &m)?;
+    granum_campaign::write_metrics_and_mark_done(dir, &m)?;
     Ok(m)
 }
 

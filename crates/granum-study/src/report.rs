@@ -16,14 +16,14 @@ use granum_plot::{
     StudyReport,
 };
 
-use crate::campaign::{
+use crate::point::{window_fields, xz_fields};
+use granum_analysis::{normalised_strain_rate, AnalysisOptions};
+use granum_campaign::findings::{findings, Measure};
+use granum_campaign::fit::MasterCurve;
+use granum_campaign::{
     collect_rows_replicated, read_metrics, write_csv, CampaignError, Friction, NamedPoint, Plan,
     Preset, StudyRow, STUDY_CSV,
 };
-use crate::findings::{findings, Measure};
-use crate::fit::MasterCurve;
-use crate::point::{window_fields, xz_fields};
-use granum_analysis::{normalised_strain_rate, AnalysisOptions};
 
 /// File of the master-curve fit.
 pub const MASTER_CURVE_FILE: &str = "master_curve.json";
@@ -138,7 +138,7 @@ pub fn strain_rate_map(out: &Path, rows: &[StudyRow]) -> Option<(Map2d, (f64, f6
 
 /// Fits the master curve to `rows` and writes it to `out/master_curve.json`.
 pub fn write_master_curve(out: &Path, rows: &[StudyRow]) -> Result<MasterCurve, ReportError> {
-    let mc = crate::fit::master_curve_of_rows(rows);
+    let mc = granum_campaign::fit::master_curve_of_rows(rows);
     let path = out.join(MASTER_CURVE_FILE);
     let json = serde_json::to_string_pretty(&mc).map_err(|source| ReportError::Json {
         path: path.clone(),
@@ -372,7 +372,7 @@ fn findings_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
             ..r.clone()
         })
         .collect();
-    let mc_aligned = crate::fit::master_curve_of_rows(&aligned_rows);
+    let mc_aligned = granum_campaign::fit::master_curve_of_rows(&aligned_rows);
     let aligned = findings(&aligned_rows, &mc_aligned, Measure::Aligned);
     // the time-averaged tests again without the points whose steady state
     // was refused, so that the table shows whether they decide a verdict
@@ -388,7 +388,7 @@ fn findings_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
                 }
             })
             .collect();
-        let mc_kept = crate::fit::master_curve_of_rows(&kept);
+        let mc_kept = granum_campaign::fit::master_curve_of_rows(&kept);
         findings(&kept, &mc_kept, Measure::TimeAveraged)
     });
     let mut rows_out = Vec::new();
@@ -579,7 +579,7 @@ fn missing_section(plan: &Plan, rows: &[StudyRow]) -> ReportSection {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::findings::Verdict;
+    use granum_campaign::findings::Verdict;
 
     fn row(name: &str, s: f64, peak: f64, t_steady: Option<f64>) -> StudyRow {
         let p = NamedPoint::parse(name).unwrap();
@@ -603,7 +603,7 @@ mod tests {
             row("F_1", 7.0, 0.035, None),
         ];
         assert!(rows[3].steady_refused() && !rows[2].steady_refused());
-        let mc = crate::fit::master_curve_of_rows(&rows);
+        let mc = granum_campaign::fit::master_curve_of_rows(&rows);
         let sec = findings_section(&rows, &mc);
         assert_eq!(sec.header.len(), 7);
         assert_eq!(sec.header[6], "verdict without F_1");

@@ -26,9 +26,9 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use serde::Serialize;
 
-use crate::campaign::{is_done, Plan};
 use crate::slurm_queue::{QueueError, TaskState};
 use crate::study_record::StudyRecord;
+use granum_campaign::{is_done, Plan};
 use granum_run::rundir::POINT_LOG;
 
 /// Lock file of a point being run (see [`crate::lock`]).

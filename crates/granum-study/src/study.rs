@@ -12,10 +12,6 @@ use std::path::{Path, PathBuf};
 
 use granum_io::scenario::{Scenario, ScenarioError};
 
-use crate::campaign::{
-    replica_dir, Campaign, CampaignError, NamedPoint, Plan, PointParams, Preset, BED_DIR,
-    PARAMS_FILE,
-};
 use crate::layout::{choose_split, Split};
 use crate::lock::{DirLock, LockError, POINT_LOCK};
 use crate::point::PointError;
@@ -25,6 +21,10 @@ use crate::sizing::{job_size, JobSize, Limit, SizingError};
 use crate::status::StudyStatus;
 use crate::study_record::{RecordError, StudyRecord, Submission};
 use granum_analysis::Metrics;
+use granum_campaign::{
+    replica_dir, Campaign, CampaignError, NamedPoint, Plan, PointParams, Preset, BED_DIR,
+    PARAMS_FILE,
+};
 use granum_run::run::{ProgressInfo, RunOptions};
 
 /// Errors of the study's steps.

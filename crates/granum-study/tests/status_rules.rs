@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::fs;
 
-use granum_study::campaign::{Plan, Preset};
+use granum_campaign::{Plan, Preset};
 use granum_study::lock::{host_name, DirLock};
 use granum_study::slurm_queue::{QueueError, TaskState};
 use granum_study::status::{study_status, Queue, State, POINT_LOCK};

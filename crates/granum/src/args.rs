@@ -2,9 +2,9 @@
 //! enums, parsed by clap into the library's types.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use granum_campaign::{Campaign, NamedPoint};
 use granum_run::cell::Stage;
 use granum_run::reference::{BenchModel, KernelChoice};
-use granum_study::campaign::{Campaign, NamedPoint};
 use granum_study::sizing::Limit;
 use std::path::PathBuf;
 use std::str::FromStr;
@@ -60,8 +60,8 @@ pub enum PresetName {
 
 impl PresetName {
     /// The study preset.
-    pub fn study(self) -> granum_study::campaign::Preset {
-        use granum_study::campaign::Preset;
+    pub fn study(self) -> granum_campaign::Preset {
+        use granum_campaign::Preset;
         match self {
             PresetName::Smoke => Preset::Smoke,
             PresetName::Quick => Preset::Quick,
@@ -208,7 +208,7 @@ impl FromStr for Mu {
     }
 }
 
-fn named_point(s: &str) -> Result<NamedPoint, granum_study::campaign::CampaignError> {
+fn named_point(s: &str) -> Result<NamedPoint, granum_campaign::CampaignError> {
     NamedPoint::parse(s.trim())
 }
 

@@ -3,7 +3,7 @@
 
 use crate::args::{RunPointArgs, SchedulerKind, StudyArgs};
 use anyhow::{Context, Result};
-use granum_study::campaign::{Campaign, Plan, Preset};
+use granum_campaign::{Campaign, Plan, Preset};
 use granum_study::layout::Split;
 use granum_study::lock::DirLock;
 use granum_study::report::Design;

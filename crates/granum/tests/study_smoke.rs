@@ -201,7 +201,7 @@ fn a_second_study_on_the_same_directory_is_refused() {
 
 #[test]
 fn a_point_held_by_a_live_process_is_not_run_twice() {
-    use granum_study::campaign::{Plan, Preset};
+    use granum_campaign::{Plan, Preset};
     let tmp = tempfile::tempdir().unwrap();
     let plan = Plan::new(Preset::Smoke);
     let dirs = plan.write_point_dirs(tmp.path()).unwrap();

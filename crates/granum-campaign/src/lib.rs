@@ -1,4 +1,7 @@
-//! The parameter study as data: Table 1 of docs/study.md (docs/physics.md §3.7), presets, the
+//! granum-campaign: the parameter study as data, and what a set of finished
+//! points says.
+//!
+//! What it does: Table 1 of docs/study.md (docs/physics.md §3.7), presets, the
 //! expansion into named and distinct parameter points, point directories with their
 //! `params.json`, resume logic and the results table `study.csv`.
 //!
@@ -22,13 +25,25 @@
 //! the campaigns and presets (`campaigns`), single points and their
 //! `params.json` (`points`), finished points (`done`), the expanded plan
 //! (`plan`), the rows of the results table (`rows`) and its CSV form (`csv`).
-//! Everything is re-exported here.
+//! Everything is re-exported here. What a set of finished points says is in
+//! [`fit`] (the master curve S/d against the skew stress) and [`findings`]
+//! (the study's claims tested on the results table).
+//!
+//! What it uses: `granum-analysis` (a point's metrics), `granum-run` (the
+//! names of a point directory's files) and `granum-io` (the presets).
+//!
+//! What uses it: `granum-study` (the plan run, its status and report), the
+//! `granum` CLI and the Python package.
+
+#![warn(missing_docs)]
 
 mod campaigns;
 mod coef;
 mod csv;
 mod done;
 mod error;
+pub mod findings;
+pub mod fit;
 mod plan;
 mod points;
 mod rows;

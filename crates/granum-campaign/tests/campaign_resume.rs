@@ -3,7 +3,7 @@
 use std::fs;
 
 use granum_analysis::{analyse_run, AnalysisOptions, Metrics, XzFields};
-use granum_study::campaign::{
+use granum_campaign::{
     collect_rows, is_done, read_csv, rows_from_csv, rows_to_csv, write_csv,
     write_metrics_and_mark_done, Campaign, CampaignError, Coef, NamedPoint, Plan, PointParams,
     Preset, StudyRow, DONE_MARKER, METRICS_FILE, PARAMS_FILE,

@@ -20,8 +20,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::campaign::{Campaign, StudyRow};
 use crate::fit::MasterCurve;
+use crate::{Campaign, StudyRow};
 
 /// Number of combined standard errors that make a difference resolved.
 pub const K_SIGMA: f64 = 2.0;

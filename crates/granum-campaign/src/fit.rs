@@ -23,7 +23,7 @@
 use rmpfit::{MPConfig, MPFitter, MPPar, MPResult};
 use serde::{Deserialize, Serialize};
 
-use crate::campaign::{Campaign, Friction, StudyRow};
+use crate::{Campaign, Friction, StudyRow};
 
 /// One (S/d, max √K2/p) point.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

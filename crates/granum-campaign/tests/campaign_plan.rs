@@ -2,7 +2,7 @@
 
 use std::collections::HashSet;
 
-use granum_study::campaign::{Campaign, Coef, Friction, NamedPoint, Plan, PointParams, Preset};
+use granum_campaign::{Campaign, Coef, Friction, NamedPoint, Plan, PointParams, Preset};
 
 fn c(s: &str) -> Coef {
     s.parse().unwrap()

@@ -1,12 +1,12 @@
 //! Master-curve fits: recovery of known parameters with and without noise, the log
 //! form, point selection from the table, and too-few-points errors.
 
-use granum_rng::SplitMix64;
-use granum_study::campaign::{NamedPoint, Plan, Preset, StudyRow};
-use granum_study::fit::{
+use granum_campaign::fit::{
     curve_points_from_rows, fit_log, fit_master_curve, fit_power_law, CurvePoint, FitError,
     FitOptions,
 };
+use granum_campaign::{NamedPoint, Plan, Preset, StudyRow};
+use granum_rng::SplitMix64;
 
 /// SplitMix64 + Box–Muller: deterministic standard normal deviates.
 struct Normal(SplitMix64);
