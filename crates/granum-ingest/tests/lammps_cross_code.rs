@@ -23,8 +23,9 @@
 //! balances below therefore carry the net-force (inertia) term; the run
 //! covers one period so that the time average of that term is small.
 
+mod cross_code;
+
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::time::Instant;
 
 use granum_cg::sums::{raw, NRAW};
@@ -33,9 +34,15 @@ use granum_cg::{
     XZ,
 };
 use granum_ingest::{open, Frame, Mapping, Partner, Source};
-use granum_run::cgrun::{averager_from_block, block_fields};
+use granum_run::cgrun::block_fields;
 use granum_run::reference::{reference_simulation, BenchModel, KernelChoice};
 use granum_run::samples::SampleBuffers;
+
+use cross_code::lammps::{
+    find_lmp, lammps_atom_frames, mapping, mapping_normal_only, twist_stats, LammpsJob, DT,
+};
+use cross_code::results::{FrameCheck, RunResult};
+use cross_code::vec3::{add3, cross3, norm3, sub3};
 
 /// Steps of the sheared runs (one period of the bed's oscillation) and the
 /// dump interval (12 frames per period, 13 frames with step 0).
@@ -45,9 +52,7 @@ const EVERY: u64 = 250;
 /// frictionless: the skew part vanishes).
 const NSTEPS_SHORT: u64 = 100;
 const EVERY_SHORT: u64 = 50;
-const DT: f64 = 0.001;
 const G: f64 = 1.0;
-const MU_T: f64 = 0.5;
 
 /// CG grid: x ∈ [−18.5, 18.5], z ∈ [−3.5, 32.5] with h = 0.5. The flow
 /// particles lie in x ∈ [−15, 15], z ∈ [0, 29], so every kernel (Gaussian,
@@ -82,16 +87,6 @@ fn repo_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn find_lmp() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("GRANUM_LMP") {
-        return Some(PathBuf::from(p));
-    }
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .map(|d| d.join("lmp"))
-        .find(|p| p.is_file())
-}
-
 /// CPU seconds of this process and its waited-for children (Linux
 /// /proc/self/stat: utime, stime, cutime, cstime at 100 ticks/s); `None`
 /// elsewhere.
@@ -113,182 +108,6 @@ fn coarse_grainer() -> CoarseGrainer {
     };
     let grid = Grid::new(&XZ, domain, [NX, 1, NZ]).unwrap();
     CoarseGrainer::new(k, grid)
-}
-
-/// One LAMMPS run of in.cgdump, in the background.
-struct LammpsJob {
-    model: &'static str,
-    nsteps: u64,
-    every: u64,
-    child: Option<Child>,
-}
-
-impl LammpsJob {
-    fn file(&self, dir: &Path, ext: &str) -> PathBuf {
-        dir.join(format!("{}.{ext}", self.model))
-    }
-    fn done_marker(&self, dir: &Path) -> PathBuf {
-        dir.join(format!(
-            "{}.done-{}-{}",
-            self.model, self.nsteps, self.every
-        ))
-    }
-
-    fn start(lmp: &Path, dir: &Path, model: &'static str, nsteps: u64, every: u64) -> LammpsJob {
-        let mut job = LammpsJob {
-            model,
-            nsteps,
-            every,
-            child: None,
-        };
-        if job.done_marker(dir).is_file() {
-            eprintln!("cross-code: reusing the {model} dumps in {}", dir.display());
-            return job;
-        }
-        let child = Command::new(lmp)
-            .current_dir(dir)
-            .env("OMP_NUM_THREADS", "1")
-            .args(["-in", "in.cgdump", "-screen", "none", "-log"])
-            .arg(job.file(dir, "log"))
-            .args(["-var", "model", model, "-var", "nsteps"])
-            .arg(nsteps.to_string())
-            .args(["-var", "every"])
-            .arg(every.to_string())
-            .args(["-var", "out", model])
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap_or_else(|e| panic!("cannot start {}: {e}", lmp.display()));
-        job.child = Some(child);
-        job
-    }
-
-    fn wait(&mut self, dir: &Path) {
-        let Some(child) = self.child.take() else {
-            return;
-        };
-        let out = child.wait_with_output().unwrap();
-        if !out.status.success() {
-            let log = std::fs::read_to_string(self.file(dir, "log")).unwrap_or_default();
-            let tail: Vec<&str> = log.lines().rev().take(30).collect();
-            panic!(
-                "LAMMPS ({} model) failed: {}\nstderr: {}\nlog tail:\n{}",
-                self.model,
-                out.status,
-                String::from_utf8_lossy(&out.stderr),
-                tail.into_iter().rev().collect::<Vec<_>>().join("\n")
-            );
-        }
-        std::fs::write(self.done_marker(dir), b"").unwrap();
-    }
-
-    /// LAMMPS's loop time (wall) and its CPU share, from its log.
-    fn timing(&self, dir: &Path) -> (f64, f64) {
-        let log = std::fs::read_to_string(self.file(dir, "log")).unwrap_or_default();
-        let wall = log
-            .lines()
-            .find_map(|l| l.strip_prefix("Loop time of "))
-            .and_then(|l| l.split_whitespace().next()?.parse().ok())
-            .unwrap_or(f64::NAN);
-        let cpu = log
-            .lines()
-            .find(|l| l.contains("% CPU use"))
-            .and_then(|l| l.split('%').next()?.trim().parse::<f64>().ok())
-            .unwrap_or(f64::NAN);
-        (wall, wall * cpu / 100.0)
-    }
-}
-
-/// The mapping for in.cgdump's local dump (docs/formats.md §3): normal
-/// (`fx fy fz`) plus tangential (`p1 p2 p3`) force on the first atom, the
-/// rolling pseudo-force (`p5 p6 p7`) and the twisting torque (`p9`).
-fn mapping(model: &str) -> Mapping {
-    let values = if model == "frictionless" {
-        r#"["fx", "fy", "fz", "p1", "p2", "p3"]"#
-    } else {
-        r#"["fx", "fy", "fz", "p1", "p2", "p3", "p5", "p6", "p7", "p9"]"#
-    };
-    let text = format!(
-        "[time]\ndt = {DT}\n[particles]\nfixed_types = [2]\n\
-         [contacts.lammps]\nids = \"ids\"\npair = \"pl\"\nvalues = {values}\n"
-    );
-    Mapping::from_toml_str(&text, Path::new("cross-code mapping")).unwrap()
-}
-
-/// The normal force only (`compute pair/local fx fy fz`), as a reader that
-/// forgot the tangential columns would see it: the negative control.
-fn mapping_normal_only() -> Mapping {
-    let text = format!(
-        "[time]\ndt = {DT}\n[particles]\nfixed_types = [2]\n[contacts]\n\
-         id1 = \"c_ids[1]\"\nid2 = \"c_ids[2]\"\n\
-         fx = \"c_pl[1]\"\nfy = \"c_pl[2]\"\nfz = \"c_pl[3]\"\n"
-    );
-    Mapping::from_toml_str(&text, Path::new("normal-only mapping")).unwrap()
-}
-
-fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-fn sub3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn norm3(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
-/// LAMMPS's own per-atom force (gravity included: the dump comes after
-/// `fix gravity`) and torque, per frame, sorted by id. Read here without
-/// granum-ingest.
-struct AtomFrame {
-    step: u64,
-    ids: Vec<u64>,
-    force: Vec<[f64; 3]>,
-    torque: Vec<[f64; 3]>,
-}
-
-fn lammps_atom_frames(path: &Path) -> Vec<AtomFrame> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let mut out = Vec::new();
-    let (mut step, mut n) = (0u64, 0usize);
-    while let Some(l) = lines.next() {
-        if l.starts_with("ITEM: TIMESTEP") {
-            step = lines.next().unwrap().trim().parse().unwrap();
-        } else if l.starts_with("ITEM: NUMBER OF ATOMS") {
-            n = lines.next().unwrap().trim().parse().unwrap();
-        } else if let Some(c) = l.strip_prefix("ITEM: ATOMS ") {
-            let cols: Vec<&str> = c.split_whitespace().collect();
-            let ix = |name: &str| cols.iter().position(|c| *c == name).unwrap();
-            let (id, fx, tqx) = (ix("id"), ix("fx"), ix("tqx"));
-            let mut rows: Vec<(u64, [f64; 3], [f64; 3])> = (0..n)
-                .map(|_| {
-                    let v: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
-                    let x = |k: usize| -> f64 { v[k].parse().unwrap() };
-                    (
-                        v[id].parse().unwrap(),
-                        [x(fx), x(fx + 1), x(fx + 2)],
-                        [x(tqx), x(tqx + 1), x(tqx + 2)],
-                    )
-                })
-                .collect();
-            rows.sort_by_key(|r| r.0);
-            out.push(AtomFrame {
-                step,
-                ids: rows.iter().map(|r| r.0).collect(),
-                force: rows.iter().map(|r| r.1).collect(),
-                torque: rows.iter().map(|r| r.2).collect(),
-            });
-        }
-    }
-    out
 }
 
 /// Per free particle (frame order): the force summed from the frame's
@@ -344,27 +163,6 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
         n += 1.0;
     }
     (s / n).sqrt()
-}
-
-/// Checks of one frame that need no time average.
-#[derive(Clone, Copy, Debug, Default)]
-struct FrameCheck {
-    step: u64,
-    /// Σ m of the free particles.
-    mass: f64,
-    /// ∫ρ dV over the grid (midpoint rule, × L_y).
-    mass_cg: f64,
-    /// Σ_α (contact forces on α + m_α g) / (M g): the net force on the flow
-    /// material from the contact data (free–free contacts cancel).
-    net: [f64; 3],
-    /// The same from the code's own per-particle forces.
-    net_ref: [f64; 3],
-    /// rms |f_data − f_code| / rms Σ_c |F_c| over free particles: how well
-    /// the contact data reproduce the code's per-particle force.
-    force_dev: f64,
-    /// The same for the torque (NaN where the code gives none).
-    torque_dev: f64,
-    contacts: usize,
 }
 
 /// The checks of frame `block` (just added to `avg`, alone in its block).
@@ -425,84 +223,6 @@ fn force_density(cg: &CoarseGrainer, snap: &Snapshot, net: &[[f64; 3]]) -> Vec<f
         contacts: &[],
     };
     cg.sums(&fake).component(raw::RHO)
-}
-
-/// What one run gives: the coarse-grained frames (one averaging block per
-/// frame), the net-force density of each frame, and per-frame checks.
-struct RunResult {
-    name: String,
-    avg: TimeAverager,
-    /// Per frame, on the grid: A_z from the code's own per-particle forces
-    /// (LAMMPS's dumped f, granum's engine force), independent of the contact
-    /// data.
-    accel: Vec<Vec<f64>>,
-    frames: Vec<FrameCheck>,
-    /// Seconds reading (granum: filling the samples) and coarse-graining,
-    /// and the CPU seconds of both (the CG runs on the rayon pool).
-    read_s: f64,
-    cg_s: f64,
-    read_cg_cpu_s: f64,
-    /// Seconds and CPU seconds of the simulation.
-    sim_s: f64,
-    sim_cpu_s: f64,
-    bytes: u64,
-    /// The last frame of the local dump: touching rows, rows with p9 ≠ 0,
-    /// and those among them at the Coulomb limit μ_t |F_n|.
-    twist: (usize, usize, usize),
-}
-
-impl RunResult {
-    /// Time-averaged fields of every frame.
-    fn fields(&self) -> Fields {
-        averager_from_block(&self.avg, 0).unwrap().fields().unwrap()
-    }
-    /// The matching average of the net-force density.
-    fn accel_mean(&self) -> Vec<f64> {
-        let n = self.accel.len() as f64;
-        let mut out = vec![0.0; self.accel[0].len()];
-        for a in &self.accel {
-            for (o, v) in out.iter_mut().zip(a) {
-                *o += v / n;
-            }
-        }
-        out
-    }
-    /// NaN for granum (its samples are checked by the net force).
-    fn max_force_dev(&self) -> f64 {
-        self.frames
-            .iter()
-            .map(|c| c.force_dev)
-            .fold(f64::NAN, f64::max)
-    }
-    /// NaN where no frame has torques to check.
-    fn max_torque_dev(&self) -> f64 {
-        self.frames
-            .iter()
-            .map(|c| c.torque_dev)
-            .fold(f64::NAN, f64::max)
-    }
-    /// max over frames of |net − net_ref| / (M g).
-    fn max_net_dev(&self) -> f64 {
-        self.frames
-            .iter()
-            .map(|c| norm3(sub3(c.net, c.net_ref)))
-            .fold(0.0, f64::max)
-    }
-    fn max_mass_dev(&self) -> f64 {
-        self.frames
-            .iter()
-            .map(|c| (c.mass_cg / c.mass - 1.0).abs())
-            .fold(0.0, f64::max)
-    }
-    /// The mean over frames of the net force / (M g).
-    fn mean_net(&self) -> [f64; 3] {
-        let n = self.frames.len() as f64;
-        let s = self.frames.iter().fold([0.0; 3], |a, c| add3(a, c.net));
-        [s[0] / n, s[1] / n, s[2] / n]
-    }
-    fn fps(&self) -> f64 {
-        self.frames.len() as f64 / (self.read_s + self.cg_s)
-    }
 }
 
 /// One block per frame, frame k (at step k·every) in the middle of block k.
@@ -583,31 +303,6 @@ fn coarse_grain_lammps(
         bytes,
         twist,
     }
-}
-
-/// The last frame of a local dump: touching rows, rows with p9 ≠ 0, and
-/// those among them with |p9| = μ_t |F_n| to 1e-9 (p9 is the 11th value).
-fn twist_stats(contacts: &Path) -> (usize, usize, usize) {
-    let text = std::fs::read_to_string(contacts).unwrap();
-    let at = text.rfind("ITEM: ENTRIES").unwrap();
-    let mut lines = text[at..].lines();
-    let ncols = lines.next().unwrap().split_whitespace().count() - 2;
-    if ncols < 12 {
-        return (0, 0, 0);
-    }
-    let (mut rows, mut nonzero, mut at_limit) = (0, 0, 0);
-    for l in lines {
-        let v: Vec<f64> = l.split_whitespace().map(|s| s.parse().unwrap()).collect();
-        let f_n = norm3([v[2], v[3], v[4]]);
-        rows += 1;
-        if v[11] != 0.0 {
-            nonzero += 1;
-            if (v[11].abs() - MU_T * f_n).abs() <= 1e-9 * f_n {
-                at_limit += 1;
-            }
-        }
-    }
-    (rows, nonzero, at_limit)
 }
 
 fn granum_run(cg: &CoarseGrainer, settled: &Path) -> RunResult {
