@@ -71,7 +71,13 @@ fn scenarios() -> Vec<Scenario> {
         match words.first().copied() {
             None | Some("end") => {}
             Some("scenario") => {
-                let v = nums(&words[2..], 6, &file, line, "MU_S MU_R MU_T GRAVITY_Z DT STEPS");
+                let v = nums(
+                    &words[2..],
+                    6,
+                    &file,
+                    line,
+                    "MU_S MU_R MU_T GRAVITY_Z DT STEPS",
+                );
                 out.push(Scenario {
                     name: words[1].into(),
                     mu: [v[0], v[1], v[2]],
@@ -161,8 +167,8 @@ fn read_series(dir: &Path, sc: &Scenario) -> Vec<Step> {
     let mut out = vec![Step::default(); sc.steps];
     let rows = |suffix: &str| -> Vec<Vec<f64>> {
         let path = dir.join(format!("{}.{suffix}.csv", sc.name));
-        let text = std::fs::read_to_string(&path)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         text.lines()
             .skip(1)
             .enumerate()
@@ -247,7 +253,10 @@ fn compare(sc: &Scenario, granum: &[Step], mercury: &[Step]) {
         }
     }
     assert!(contact_steps > 0, "{}: never in contact", sc.name);
-    println!("{} ({} steps, {contact_steps} contact-steps):", sc.name, sc.steps);
+    println!(
+        "{} ({} steps, {contact_steps} contact-steps):",
+        sc.name, sc.steps
+    );
     let mut bad = Vec::new();
     for (q, (d, scale, step)) in &worst.by_quantity {
         let rel = if *scale > 0.0 { d / scale } else { *d };
@@ -256,7 +265,12 @@ fn compare(sc: &Scenario, granum: &[Step], mercury: &[Step]) {
             bad.push(format!("{q}: {rel:.2e} at step {step}"));
         }
     }
-    assert!(bad.is_empty(), "{}: beyond {REL_TOL:e}: {}", sc.name, bad.join("; "));
+    assert!(
+        bad.is_empty(),
+        "{}: beyond {REL_TOL:e}: {}",
+        sc.name,
+        bad.join("; ")
+    );
 }
 
 /// Steps at which each sub-law (sliding, rolling, torsion) sat at its
@@ -281,15 +295,23 @@ fn coulomb_steps(sc: &Scenario, series: &[Step]) -> [(usize, usize); 3] {
             let torsion = t.dot(n).abs() / d;
             let rolling = (t - t.dot(n) * n).length() / d;
             let sliding = (f - f.dot(n) * n).length();
-            for (k, (got, mu)) in [(sliding, sc.mu[0]), (rolling, sc.mu[1]), (torsion, sc.mu[2])]
-                .into_iter()
-                .enumerate()
+            for (k, (got, mu)) in [
+                (sliding, sc.mu[0]),
+                (rolling, sc.mu[1]),
+                (torsion, sc.mu[2]),
+            ]
+            .into_iter()
+            .enumerate()
             {
                 if mu == 0.0 || f_n == 0.0 {
                     continue;
                 }
                 let ratio = got / (mu * f_n);
-                assert!(ratio <= 1.0 + 1e-9, "{}: sub-law {k} beyond its limit: {ratio}", sc.name);
+                assert!(
+                    ratio <= 1.0 + 1e-9,
+                    "{}: sub-law {k} beyond its limit: {ratio}",
+                    sc.name
+                );
                 if ratio >= 1.0 - 1e-9 {
                     out[k].0 += 1;
                 } else if ratio < 0.99 {
