@@ -261,7 +261,7 @@ fn compare(sc: &Scenario, granum: &[Step], mercury: &[Step]) {
     for (q, (d, scale, step)) in &worst.by_quantity {
         let rel = if *scale > 0.0 { d / scale } else { *d };
         println!("  {q:7} max |granum - MercuryDPM| = {d:.3e} (scale {scale:.3e}, relative {rel:.2e}, step {step})");
-        if !(rel <= REL_TOL) {
+        if rel.is_nan() || rel > REL_TOL {
             bad.push(format!("{q}: {rel:.2e} at step {step}"));
         }
     }
