@@ -107,7 +107,8 @@ impl fmt::Display for Campaign {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Preset {
-    /// 4 points: A_0, A_1, B_1, C_1.
+    /// A_0, A_0.5, A_1, B_0, B_1, C_0, C_1: 7 named, 5 distinct (B_0 = C_0 = A_0.5),
+    /// so that every finding (a)-(e) has the points its rule compares.
     Smoke,
     /// 0, 0.5, 1 in every campaign: 18 named, 15 distinct.
     Quick,
@@ -154,8 +155,8 @@ impl Preset {
             Preset::Paper => (0..=10).map(Coef::from_tenths).collect(),
             Preset::Quick => [0, 5, 10].into_iter().map(Coef::from_tenths).collect(),
             Preset::Smoke => match c {
-                Campaign::A => vec![Coef::ZERO, Coef::from_int(1)],
-                Campaign::B | Campaign::C => vec![Coef::from_int(1)],
+                Campaign::A => vec![Coef::ZERO, Coef::from_tenths(5), Coef::from_int(1)],
+                Campaign::B | Campaign::C => vec![Coef::ZERO, Coef::from_int(1)],
                 _ => vec![],
             },
         }

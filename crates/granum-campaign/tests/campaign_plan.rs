@@ -54,12 +54,13 @@ fn quick_and_smoke_presets() {
         assert_eq!(v, ["0", "0.5", "1"], "campaign {camp}");
     }
     let s = Plan::new(Preset::Smoke);
-    assert_eq!((s.named_count(), s.distinct_count()), (4, 4));
+    assert_eq!((s.named_count(), s.distinct_count()), (7, 5));
     let names: Vec<String> = s.named.iter().map(NamedPoint::name).collect();
-    assert_eq!(names, ["A_0", "A_1", "B_1", "C_1"]);
+    assert_eq!(names, ["A_0", "A_0.5", "A_1", "B_0", "B_1", "C_0", "C_1"]);
     let dirs: Vec<String> = s.distinct.iter().map(|d| d.dir_name()).collect();
     for d in [
         "ms0_mr0_mt0",
+        "ms0.5_mr0_mt0",
         "ms1_mr0_mt0",
         "ms0.5_mr1_mt0",
         "ms0.5_mr0_mt1",

@@ -48,7 +48,7 @@ fn smoke_study_end_to_end_and_resume() {
     let header = lines.next().unwrap();
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     let names: Vec<&str> = rows.iter().map(|r| r[0]).collect();
-    assert_eq!(names, ["A_0", "A_1", "B_1", "C_1"]);
+    assert_eq!(names, ["A_0", "A_0.5", "A_1", "B_0", "B_1", "C_0", "C_1"]);
     let (cs, ck) = (col(header, "s_over_d"), col(header, "peak_sqrtK2_over_p"));
     for r in &rows {
         let s: f64 = r[cs]
@@ -83,7 +83,7 @@ fn smoke_study_end_to_end_and_resume() {
     }
     assert_eq!(html.matches("data:image/png;base64,").count(), 6);
     assert!(out.join("fig_band_time.png").is_file());
-    for n in ["A_0", "A_1", "B_1", "C_1"] {
+    for n in ["A_0", "A_0.5", "A_1", "B_0", "B_1", "C_0", "C_1"] {
         assert!(html.contains(n));
     }
     // the findings are tested on the data: finding (a) has what it needs in
@@ -95,7 +95,7 @@ fn smoke_study_end_to_end_and_resume() {
         .expect("finding (a) in report.md");
     assert!(!a_row.contains("no data"), "{a_row}");
     // the partial-plan coverage line and the band table are there
-    assert!(md.contains("All 4 named points have results."), "coverage");
+    assert!(md.contains("All 7 named points have results."), "coverage");
     assert!(md.contains("Band width, band wander and skew peak by measure"));
 
     // resume: forget one point, run again; only that point runs
@@ -138,10 +138,13 @@ fn smoke_study_end_to_end_and_resume() {
     );
     let md_sub = std::fs::read_to_string(sub.join("report.md")).unwrap();
     assert!(
-        md_sub.contains("2 of 4 named points"),
+        md_sub.contains("2 of 7 named points"),
         "coverage of a partial study"
     );
-    assert!(md_sub.contains("missing: A_0, A_1"), "missing points named");
+    assert!(
+        md_sub.contains("missing: A_0, A_0.5, A_1, B_0, C_0"),
+        "missing points named"
+    );
     let bad = granum()
         .args(["study", "--preset", "smoke", "--points", "D_0.5", "--out"])
         .arg(&sub)
@@ -153,7 +156,7 @@ fn smoke_study_end_to_end_and_resume() {
     assert_eq!(before, after, "finished points were run again");
     assert!(redo.join("done").exists());
     let csv2 = std::fs::read_to_string(out.join("study.csv")).unwrap();
-    assert_eq!(csv2.lines().count(), 5);
+    assert_eq!(csv2.lines().count(), 8);
 }
 
 #[test]
