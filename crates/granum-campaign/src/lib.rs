@@ -46,6 +46,7 @@ pub mod findings;
 pub mod fit;
 mod plan;
 mod points;
+pub mod published;
 mod rows;
 
 pub use self::campaigns::{Campaign, Preset};

@@ -20,6 +20,7 @@ use crate::point::{window_fields, xz_fields};
 use granum_analysis::{normalised_strain_rate, AnalysisOptions};
 use granum_campaign::findings::{findings, Measure};
 use granum_campaign::fit::MasterCurve;
+use granum_campaign::published::{compare_with_study, AGREE_FACTOR};
 use granum_campaign::{
     collect_rows_replicated, read_metrics, write_csv, CampaignError, Friction, NamedPoint, Plan,
     Preset, StudyRow, STUDY_CSV,
@@ -183,6 +184,7 @@ pub fn build_report(
     }
     let mc = write_master_curve(out, rows)?;
     rep.sections.push(findings_section(rows, &mc));
+    rep.sections.push(published_section(rows, &mc));
     rep.sections.push(band_section(rows));
     rep.sections.push(missing_section(plan, rows));
     // steady-state decisions, one per distinct point
@@ -445,6 +447,66 @@ fn findings_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
         paragraphs,
         header,
         rows: rows_out,
+    }
+}
+
+/// The study's published numbers beside ours, under every readout
+/// (`granum_campaign::published`).
+fn published_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
+    let mut out = Vec::new();
+    for c in compare_with_study(rows, mc) {
+        for (k, (readout, ours, verdict)) in c.ours.iter().enumerate() {
+            let first = k == 0;
+            out.push(vec![
+                if first {
+                    c.source.clone()
+                } else {
+                    String::new()
+                },
+                if first {
+                    c.statement.clone()
+                } else {
+                    String::new()
+                },
+                if first {
+                    c.published.clone()
+                } else {
+                    String::new()
+                },
+                readout.clone(),
+                ours.clone(),
+                verdict.clone(),
+            ]);
+        }
+    }
+    ReportSection {
+        id: "published".into(),
+        title: "The study's published numbers beside ours".into(),
+        paragraphs: vec![format!(
+            "Each statement of the study is set beside this data under every readout: the \
+             skew peak as the interior peak of the time-averaged fields, the same doubled (the \
+             ordered-pair reading of eq. (3)), the centre-aligned average, the mean of the \
+             blocks' own peaks and the wall-adjacent maximum; S/d time-averaged, centre-aligned \
+             and the blocks' own. Errors: the larger of the block error and the replica \
+             spread where there are replicas (block mean: the blocks' standard deviation). A \
+             published approximate value agrees with a readout when it lies within a factor \
+             {f} of it; a bound, when ours is below it by 2 standard errors; an ordering, when \
+             the change is resolved beyond 2 combined errors in the published direction. \
+             These rules were fixed before the comparison; nothing in the model or the \
+             analysis was changed to move a number.",
+            f = AGREE_FACTOR
+        )],
+        header: [
+            "source",
+            "the study says",
+            "published",
+            "our readout",
+            "ours",
+            "verdict",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: out,
     }
 }
 
