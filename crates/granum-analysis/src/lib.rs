@@ -51,6 +51,7 @@
 #![warn(missing_docs)]
 
 mod band;
+pub mod erf;
 mod fields;
 mod measure;
 mod metrics;

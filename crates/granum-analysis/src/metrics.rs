@@ -109,6 +109,11 @@ pub struct Metrics {
     /// Wall-clock time of the run in seconds, when the caller recorded it.
     #[serde(default)]
     pub wall_time_s: Option<f64>,
+    /// The band as the split-bottom literature measures it: each window
+    /// row's V_y(x) fitted with v erf((x − x_c)/W) ([`crate::erf`]); absent
+    /// in files written before it, and where the caller gave no wall speed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub erf: Option<crate::erf::ErfMeasures>,
 }
 
 /// Analyses a run: `full` are the fields averaged over the whole (steady) window,
@@ -218,6 +223,7 @@ pub fn analyse_run(
         wall_shear_stress: None,
         steady: None,
         wall_time_s: None,
+        erf: None,
     })
 }
 

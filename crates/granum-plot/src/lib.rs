@@ -173,6 +173,20 @@ pub struct BandSeries {
     pub window_start: f64,
 }
 
+/// One run's velocity rows on their own erf fits (the erf-collapse figure):
+/// u = (x − x_c(z))/W(z) and V_y/v of every grid point of every fitted row.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ErfCollapse {
+    /// Run name; its first letter picks the colour.
+    pub name: String,
+    /// Rows fitted.
+    pub rows: usize,
+    /// (x − x_c)/W per point.
+    pub u: Vec<f64>,
+    /// V_y / v per point.
+    pub y: Vec<f64>,
+}
+
 /// A free section of the report: a title, paragraphs and an optional table
 /// of plain-text cells (e.g. the findings).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -334,6 +348,9 @@ pub struct StudyReport {
     /// Band centre and width against time for some runs (band-wander figure).
     #[serde(default)]
     pub band_series: Vec<BandSeries>,
+    /// Velocity rows on their erf fits (the erf-collapse figure).
+    #[serde(default)]
+    pub erf_collapse: Vec<ErfCollapse>,
 }
 
 impl StudyReport {
@@ -373,17 +390,20 @@ pub enum Figure {
     Fig7,
     /// Band centre and width against time (not in the study: band wander).
     BandTime,
+    /// The velocity rows collapsed on their erf fits (not in the study).
+    ErfCollapse,
 }
 
 impl Figure {
     /// All figures in order.
-    pub const ALL: [Figure; 6] = [
+    pub const ALL: [Figure; 7] = [
         Figure::Fig3,
         Figure::Fig4,
         Figure::Fig5,
         Figure::Fig6,
         Figure::Fig7,
         Figure::BandTime,
+        Figure::ErfCollapse,
     ];
 
     /// The number in the study (3..=7); 8 for the band-wander figure, which
@@ -396,6 +416,7 @@ impl Figure {
             Figure::Fig6 => 6,
             Figure::Fig7 => 7,
             Figure::BandTime => 8,
+            Figure::ErfCollapse => 9,
         }
     }
 
@@ -403,6 +424,7 @@ impl Figure {
     pub fn stem(self) -> String {
         match self {
             Figure::BandTime => "fig_band_time".into(),
+            Figure::ErfCollapse => "fig_erf".into(),
             _ => format!("fig{}", self.number()),
         }
     }
@@ -416,6 +438,9 @@ impl Figure {
             Figure::Fig6 => "Fig. 6: maximum skew stress against the varied resistance",
             Figure::Fig7 => "Fig. 7: maximum skew stress against shear band width",
             Figure::BandTime => "Band wander: band centre and width against time, block by block",
+            Figure::ErfCollapse => {
+                "Velocity rows of the band collapsed on the universal erf profile"
+            }
         }
     }
 
@@ -484,6 +509,13 @@ impl Figure {
                  marks the start of the averaging window. The spread of the centres is the \
                  band's wander, which widens the band of a long time average."
             }
+            Figure::ErfCollapse => {
+                "Every row of the z window: V_y / v (v the wall speed) against \
+                 (x − x_c)/W, with x_c and W from that row's own least-squares fit of \
+                 V_y = v erf((x − x_c)/W) (Fenistein & van Hecke 2003). The line is erf(u). \
+                 An erf profile has the 0.6-threshold width S = 2 √(ln(5/3)) W = 1.43 W; \
+                 the band table gives W and S/W per run."
+            }
         }
     }
 }
@@ -502,6 +534,7 @@ pub fn draw_figure<DB: DrawingBackend>(
         Figure::Fig6 => figures::fig6(root, report),
         Figure::Fig7 => figures::fig7(root, report),
         Figure::BandTime => figures::band_time(root, report),
+        Figure::ErfCollapse => figures::erf_collapse(root, report),
     }
 }
 

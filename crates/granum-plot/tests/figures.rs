@@ -18,6 +18,7 @@ fn axis_labels(fig: Figure) -> &'static [&'static str] {
         Figure::Fig6 => &["varied resistance", "interior peak √K₂ / p"],
         Figure::Fig7 => &["shear band width S / d", "max √K₂ / p"],
         Figure::BandTime => &["shear time", "band centre x / d", "block S / d"],
+        Figure::ErfCollapse => &["(x − x_c) / W", "V_y / v"],
     }
 }
 

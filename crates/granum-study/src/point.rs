@@ -6,6 +6,7 @@
 //! `cg_blocks.bin` (the block accumulator, for re-analysis), `fields.npz`,
 //! `fields.vti`, `profiles.csv`, `metrics.json` and the `done` marker.
 
+use granum_analysis::erf::erf_measures;
 use granum_analysis::steady::{detect_steady, BlockSeries, SteadyOptions};
 use granum_analysis::wander::band_wander;
 use granum_analysis::{
@@ -357,6 +358,9 @@ pub fn analyse_point(
         .map(|b| (t_blocks[b], t_blocks[b] + bl, b >= start_block))
         .collect();
     m.wander = Some(band_wander(&per_block_analysis, &times));
+    // the erf measure of the band: a row that cannot be fitted says why in
+    // its entry; a failure of the whole (no band in a block) leaves it out
+    m.erf = erf_measures(&full, &blocks, &opts, scenario.walls.velocity).ok();
     m.removed_from_walls = Some(summary.removed_from_walls as u64);
     let wetted = scenario.geometry.length * (0.5 * scenario.geometry.width + summary.bed_height);
     let f_win: Vec<f64> = force[start_block..]

@@ -12,11 +12,12 @@
 use std::path::{Path, PathBuf};
 
 use granum_plot::{
-    AltMeasures, BandSeries, LogFit, Map2d, MasterFit, Profile, ReportSection, StudyPoint,
-    StudyReport,
+    AltMeasures, BandSeries, ErfCollapse, LogFit, Map2d, MasterFit, Profile, ReportSection,
+    StudyPoint, StudyReport,
 };
 
 use crate::point::{window_fields, xz_fields};
+use granum_analysis::erf::ErfMeasures;
 use granum_analysis::{normalised_strain_rate, AnalysisOptions};
 use granum_campaign::findings::{findings, Measure};
 use granum_campaign::fit::MasterCurve;
@@ -235,6 +236,38 @@ pub fn build_report(
             band_edges: Some((m.band_left.value, m.band_right.value)),
         });
     }
+    // the erf collapse: the Fig. 5 runs, else the first four points with fits
+    let mut erf_rows = Vec::new();
+    for d in plan.run_order() {
+        let Ok(m) = read_metrics(&plan.point_dir(out, d)) else {
+            continue;
+        };
+        if let Some(e) = &m.erf {
+            erf_rows.push((d.names(), e.clone(), m.profile_x.clone()));
+        }
+    }
+    let fig5: Vec<_> = erf_rows
+        .iter()
+        .filter(|(names, _, _)| {
+            names
+                .iter()
+                .any(|n| granum_plot::FIG5_RUNS.contains(&n.as_str()))
+        })
+        .collect();
+    let shown = if fig5.is_empty() {
+        erf_rows.iter().take(4).collect()
+    } else {
+        fig5
+    };
+    for (names, e, x) in shown {
+        let name = names
+            .iter()
+            .find(|n| granum_plot::FIG5_RUNS.contains(&n.as_str()))
+            .unwrap_or(&names[0])
+            .clone();
+        rep.erf_collapse.push(erf_collapse(name, e, x));
+    }
+    rep.sections.push(erf_section(&erf_rows));
     // Fig. 3
     if let Some((map, window)) = strain_rate_map(out, rows) {
         rep.strain_rate_map = Some(map);
@@ -507,6 +540,72 @@ fn published_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
         .map(String::from)
         .to_vec(),
         rows: out,
+    }
+}
+
+/// One run's rows on their erf fits, for the collapse figure.
+fn erf_collapse(name: String, e: &ErfMeasures, x: &[f64]) -> ErfCollapse {
+    let (mut u, mut y, mut n) = (Vec::new(), Vec::new(), 0);
+    for r in &e.band.rows {
+        let Some(f) = r.fit else { continue };
+        n += 1;
+        for (xi, vi) in x.iter().zip(&r.vy) {
+            u.push((xi - f.x_c) / f.w);
+            y.push(vi / e.band.v);
+        }
+    }
+    ErfCollapse {
+        name,
+        rows: n,
+        u,
+        y,
+    }
+}
+
+/// The erf measure of every point: W, x_c, S/W beside the erf's 1.43.
+fn erf_section(points: &[(Vec<String>, ErfMeasures, Vec<f64>)]) -> ReportSection {
+    let est = |e: &Option<granum_analysis::Estimate>, digits: usize| match e {
+        Some(e) => fmt_pm(Some(e.value), e.stderr, digits),
+        None => "–".into(),
+    };
+    let rows = points
+        .iter()
+        .map(|(names, e, _)| {
+            let fitted = e.band.rows.iter().filter(|r| r.fit.is_some()).count();
+            vec![
+                names.join(" = "),
+                est(&e.w, 2),
+                est(&e.x_c, 2),
+                est(&e.s_over_w, 3),
+                format!("{fitted} of {}", e.band.rows.len()),
+                fmt(e.band.rms_residual_max, 4),
+            ]
+        })
+        .collect();
+    ReportSection {
+        id: "erf".into(),
+        title: "The band as the split-bottom literature measures it".into(),
+        paragraphs: vec![format!(
+            "Each row of the z window: V_y(x) fitted by least squares with v erf((x − x_c)/W), \
+             v the wall speed (the universal profile of split-bottom flows, Fenistein & van \
+             Hecke, Nature 2003; Fenistein, van de Meent & van Hecke, PRL 2004). W and x_c are \
+             the means over the rows, ± block-average standard errors (each block's rows \
+             fitted alike). An erf profile has the 0.6-threshold width S = 2 √(ln(5/3)) W = \
+             {:.4} W; S/W is the mean over the rows of the threshold width S(z) over W(z). \
+             Residual: the largest root-mean-square residual of a row, over v.",
+            granum_analysis::erf::S_OVER_W_ERF
+        )],
+        header: [
+            "point",
+            "W / d",
+            "x_c / d",
+            "S / W (erf: 1.43)",
+            "rows fitted",
+            "largest rms residual / v",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
     }
 }
 

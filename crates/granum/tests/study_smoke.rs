@@ -81,7 +81,8 @@ fn smoke_study_end_to_end_and_resume() {
             "report.md does not link fig{k}"
         );
     }
-    assert_eq!(html.matches("data:image/png;base64,").count(), 6);
+    assert_eq!(html.matches("data:image/png;base64,").count(), 7);
+    assert!(out.join("fig_erf.png").is_file());
     assert!(out.join("fig_band_time.png").is_file());
     for n in ["A_0", "A_0.5", "A_1", "B_0", "B_1", "C_0", "C_1"] {
         assert!(html.contains(n));

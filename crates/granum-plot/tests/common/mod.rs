@@ -189,7 +189,37 @@ pub fn synthetic_report() -> StudyReport {
             }
         })
         .collect();
+    // rows on their erf fits: the profile plus a small jitter
+    r.erf_collapse = ["A_0.5", "B_1"]
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            let u: Vec<f64> = (0..200).map(|i| -3.0 + 0.03 * i as f64).collect();
+            let y = u
+                .iter()
+                .enumerate()
+                .map(|(i, &u)| libm_erf(u) + 0.01 * jitter(900 + 200 * k + i))
+                .collect();
+            granum_plot::ErfCollapse {
+                name: name.to_string(),
+                rows: 4,
+                u,
+                y,
+            }
+        })
+        .collect();
     r
+}
+
+/// erf by the rational approximation of Abramowitz & Stegun 7.1.26 (error below 1.5e-7).
+fn libm_erf(u: f64) -> f64 {
+    // Abramowitz & Stegun 7.1.26
+    let t = 1.0 / (1.0 + 0.327_591_1 * u.abs());
+    let p = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    (1.0 - p * (-u * u).exp()).copysign(u)
 }
 
 /// (width, height) from a PNG's IHDR chunk, or None if `bytes` is not a PNG.
