@@ -117,7 +117,9 @@ def main():
             for kind in ("granum", "granum_removed", "mercury"):
                 name = f"{kind.split('_')[0]}_{res}_s{seed}" + ("_removed" if kind == "granum_removed" else "")
                 d = os.path.join(runs_dir, name)
-                done = os.path.exists(os.path.join(d, "metrics.json" if kind != "mercury" else "done"))
+                done = os.path.exists(os.path.join(d, "metrics.json")) if kind != "mercury" else (
+                    os.path.exists(os.path.join(d, "cell.txt"))
+                    and any(l.startswith("shear ") for l in open(os.path.join(d, "cell.txt"))))
                 if not done:
                     print(f"{name}: not finished, left out", file=sys.stderr)
                     continue

@@ -681,7 +681,10 @@ fn band_section(rows: &[StudyRow]) -> ReportSection {
              to the side walls, reported apart; it depends on the time step (B_1 at the quick \
              scale: 37 % higher at dt = t_c/10 than at t_c/50, where S/d and the interior peak \
              agree within errors), so it is no physical number at the default dt. Removed: flow particles taken out of the rough \
-             walls. Steady by: the block series whose steady start set the averaging window. \
+             walls (MercuryDPM's drivers keep them; `stages.keep_trapped`). On B_0.5 at the \
+             paper scale keeping them moved S/d by −0.011 and the interior peak by +0.0005, \
+             less than two independent beds differ (0.043, 0.0010), and raised the window's \
+             mean pressure by 7 % (docs/physics.md §3.5). Steady by: the block series whose steady start set the averaging window. \
              A block's √K2 is biased upwards by its own noise (a root of summed squares), so \
              the block-mean peak is an upper estimate when blocks are short."
                 .into(),
