@@ -157,11 +157,13 @@ fn with_replicas(block: Option<f64>, sd: Option<f64>, k: Option<f64>) -> Option<
     }
 }
 
-fn row<'a>(rows: &'a [StudyRow], name: &str) -> Option<&'a StudyRow> {
+/// The finished row named `name`.
+pub(crate) fn row<'a>(rows: &'a [StudyRow], name: &str) -> Option<&'a StudyRow> {
     rows.iter().find(|r| r.name == name && r.is_complete())
 }
 
-fn campaign_rows(rows: &[StudyRow], c: Campaign) -> Vec<&StudyRow> {
+/// The finished rows of campaign `c`, by the varied value.
+pub(crate) fn campaign_rows(rows: &[StudyRow], c: Campaign) -> Vec<&StudyRow> {
     let mut v: Vec<&StudyRow> = rows
         .iter()
         .filter(|r| r.campaign == c && r.is_complete())

@@ -18,6 +18,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::findings::{campaign_rows, row};
 use crate::fit::MasterCurve;
 use crate::{Campaign, StudyRow};
 
@@ -130,19 +131,6 @@ const WIDTH_READOUTS: [Readout; 3] = [
     },
 ];
 
-fn row<'a>(rows: &'a [StudyRow], name: &str) -> Option<&'a StudyRow> {
-    rows.iter().find(|r| r.name == name && r.is_complete())
-}
-
-fn campaign(rows: &[StudyRow], c: Campaign) -> Vec<&StudyRow> {
-    let mut v: Vec<&StudyRow> = rows
-        .iter()
-        .filter(|r| r.campaign == c && r.is_complete())
-        .collect();
-    v.sort_by_key(|r| r.value);
-    v
-}
-
 fn pm(v: f64, e: Option<f64>) -> String {
     match e {
         Some(e) => format!("{v:.4} ± {e:.4}"),
@@ -212,7 +200,7 @@ fn value_claim(
 /// Campaign A below a bound (with sliding friction) and zero without any.
 fn sliding_bound(rows: &[StudyRow]) -> Comparison {
     let bound = 0.005;
-    let a = campaign(rows, Campaign::A);
+    let a = campaign_rows(rows, Campaign::A);
     let mut ours = Vec::new();
     for r in PEAK_READOUTS {
         let vals: Vec<(String, f64, Option<f64>)> = a

@@ -117,7 +117,7 @@ fn study_csv_round_trip() {
     assert!(first.ends_with(",wall_time_s,steady_by"), "{first}");
     let empty = ",".repeat(first.matches(',').count() - 5);
     assert!(
-        text.contains(&format!("\nA_1,A,1,1,0,0{empty}\n")),
+        text.contains(&format!("\nA_0.5,A,0.5,0.5,0,0{empty}\n")),
         "{text}"
     );
     let back = rows_from_csv(&text, "<test>").unwrap();
@@ -126,7 +126,7 @@ fn study_csv_round_trip() {
     let path = tmp.path().join("study.csv");
     write_csv(&path, &rows).unwrap();
     assert_eq!(read_csv(&path).unwrap(), rows);
-    let b1 = &back[2];
+    let b1 = back.iter().find(|r| r.name == "B_1").unwrap();
     assert_eq!((b1.campaign, b1.value), (Campaign::B, Coef::from_int(1)));
     assert_eq!(b1.mu_s.to_string(), "0.5");
 }

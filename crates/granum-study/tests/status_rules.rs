@@ -43,8 +43,10 @@ fn each_rule_decides_a_state() {
     let study = tmp.path();
     let plan = Plan::new(Preset::Smoke);
     plan.write_point_dirs(study).unwrap();
-    let dirs: Vec<String> = plan.run_order().iter().map(|d| d.dir_name()).collect();
-    assert_eq!(dirs.len(), 4);
+    let all: Vec<String> = plan.run_order().iter().map(|d| d.dir_name()).collect();
+    assert_eq!(all.len(), 5);
+    // a study of four of the smoke points
+    let dirs = all[..4].to_vec();
     let mut rec = StudyRecord::new("smoke");
     rec.select(&dirs);
     rec.submissions.push(Submission {
