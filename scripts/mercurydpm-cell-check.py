@@ -85,7 +85,14 @@ def mercury_run(d):
            "--window", str(t0), str(t1), "--blocks", "5", "--out", cg)
         common = ["--data", data, "--n-fixed", str(n_fixed), "--half-width", str(W / 2)]
         m = measure(["--npz", os.path.join(cg, "fields.npz"), "--dvy", "central"] + common)
-        stat = os.path.join(d, f"xcheck_{name}.XZ.stat")
+        stat = os.path.abspath(os.path.join(d, f"xcheck_{name}.XZ.stat"))
+        # a run made before cell.cpp changed into its directory names its files
+        # after the directory it was given (DIR/shear), which MercuryCG reads
+        # from the run's own directory: a link DIR/DIR -> . resolves them
+        base = os.path.basename(os.path.abspath(d))
+        link = os.path.join(d, base)
+        if not os.path.exists(link):
+            os.symlink(".", link)
         sh(MERCURYCG, "shear", "-coordinates", "XZ", "-function", "Gauss", "-w", "1",
            "-nx", str(NX), "-nz", str(NZ), "-x", str(-W / 2), str(W / 2), "-z", "0", str(H),
            "-timeaverage", "-tmin", str(t0), "-tmax", str(t1), "-o", stat, cwd=d)

@@ -26,6 +26,7 @@
 #include <fstream>
 #include <map>
 #include <string>
+#include <unistd.h>
 
 namespace {
 
@@ -166,7 +167,7 @@ class Walls : public Pour {
 public:
     explicit Walls(const Settings& s) : Pour(s)
     {
-        setName(s.out + "/walls");
+        setName("walls");
         const double hw = s.width / 2;
         setDomain(Vec3D(-hw - s.wall, 0, -s.wall), Vec3D(hw + s.wall, s.length, s.height));
         setGravity(Vec3D(0, 0, -1));
@@ -219,10 +220,10 @@ class Fill : public Pour {
 public:
     explicit Fill(const Settings& s) : Pour(s)
     {
-        setName(s.out + "/walls");
+        setName("walls");
         readRestartFile();
         setRestarted(false);
-        setName(s.out + "/fill");
+        setName("fill");
         quietFiles(*this);
         random.setRandomSeed(s.seed * 7919 + 1);
     }
@@ -243,10 +244,10 @@ class Shear : public Mercury3D {
 public:
     explicit Shear(const Settings& s) : s_(s)
     {
-        setName(s.out + "/fill");
+        setName("fill");
         readRestartFile();
         setRestarted(false);
-        setName(s.out + "/shear");
+        setName("shear");
         setTime(0);
         setTimeMax(s.tMax);
         setSaveCount(static_cast<unsigned>(std::lround(s.saveEvery / getTimeStep())));
@@ -296,24 +297,27 @@ int main(int argc, char* argv[])
     const Settings s = parse(argc, argv);
     std::string mk = "mkdir -p '" + s.out + "'";
     if (std::system(mk.c_str()) != 0) usage("cannot create " + s.out);
-    std::ofstream log(s.out + "/cell.txt", std::ios::app);
+    // the files are named after the stage alone, in the run's directory, so
+    // that MercuryCG finds them from there
+    if (chdir(s.out.c_str()) != 0) usage("cannot enter " + s.out);
+    std::ofstream log("cell.txt", std::ios::app);
     log.precision(17);
     if (s.stage == "all" || s.stage == "walls") {
         log << "settings mu_s " << s.muS << " mu_r " << s.muR << " mu_t " << s.muT << " width " << s.width
             << " length " << s.length << " height " << s.height << " seed " << s.seed << " velocity "
-            << s.velocity << " t_max " << s.tMax << " save_every " << s.saveEvery << "\n";
+            << s.velocity << " t_max " << s.tMax << " save_every " << s.saveEvery << std::endl;
         Walls w(s);
         w.solve();
         const unsigned fixed = w.keepWalls();
         log << "walls end_time " << w.getTime() << " settled " << w.settled << " fixed " << fixed
-            << " dt " << w.getTimeStep() << "\n";
+            << " dt " << w.getTimeStep() << std::endl;
     }
     if (s.stage == "all" || s.stage == "fill") {
         Fill f(s);
         f.solve();
         f.save();
         log << "fill end_time " << f.getTime() << " settled " << f.settled << " particles "
-            << f.particleHandler.getNumberOfObjects() << " free " << countFree(f.particleHandler) << "\n";
+            << f.particleHandler.getNumberOfObjects() << " free " << countFree(f.particleHandler) << std::endl;
     }
     if (s.stage == "all" || s.stage == "shear") {
         Shear sh(s);
