@@ -461,7 +461,7 @@ fn findings_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
          and on a 20 × 5 × 15 cell with the study's stated parameters MercuryDPM gives what \
          granum gives: with torsion resistance alone a flat √K2/p profile of about 1 % of \
          the pressure and no peak in the band (interior maximum 0.0089 against granum's \
-         0.0111, two beds each), with rolling resistance alone a peak in the band (0.035 \
+         0.0111, two beds each), with rolling resistance alone a peak in the band (0.032 \
          against 0.034). The gap to the published torsion value is therefore not in \
          granum's model or coarse graining."
             .to_string(),
