@@ -163,6 +163,51 @@ def main():
     with open(os.path.join(out_dir, "summary.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))
+    comp = comparison(summary)
+    with open(os.path.join(out_dir, "comparison.md"), "w") as f:
+        f.write(comp)
+    print(comp)
+
+
+def sd(v):
+    v = [x for x in v if x is not None]
+    if len(v) < 2:
+        return None
+    m = sum(v) / len(v)
+    return (sum((x - m) ** 2 for x in v) / (len(v) - 1)) ** 0.5
+
+
+def comparison(summary):
+    """Per resistance and code: the mean over the beds, the spread between
+    the beds (standard deviation) and between the two half windows (the mean
+    over the beds of the half windows' standard deviation)."""
+    keys = [("s_over_d", "S/d", 2), ("skew_max_inner", "interior peak √K2/p", 4),
+            ("skew_wall", "wall-adjacent max", 4), ("p_mean", "⟨p⟩", 2), ("density_mean", "⟨ρ⟩", 3)]
+    out = ["| resistance | code, analysis | beds | " + " | ".join(k[1] for k in keys) + " |",
+           "|---|---|---|" + "---|" * len(keys)]
+    for res in ("torsion", "rolling"):
+        for label, prefix, how in [("granum (kept), granum CG", "granum", "granum_cg"),
+                                   ("granum (removed), granum CG", "granum_removed", "granum_cg"),
+                                   ("MercuryDPM, granum cg --mercury", "mercury", "granum_cg"),
+                                   ("MercuryDPM, MercuryCG", "mercury", "mercurycg")]:
+            runs = []
+            for seed in (1, 2):
+                name = (f"granum_{res}_s{seed}_removed" if prefix == "granum_removed"
+                        else f"{prefix}_{res}_s{seed}")
+                if name in summary and how in summary[name]["windows"]["full"]:
+                    runs.append(summary[name]["windows"])
+            if not runs:
+                continue
+            cells = []
+            for k, _, dg in keys:
+                full = [r["full"][how][k] for r in runs]
+                halves = [sd([r["first"][how][k], r["second"][how][k]]) for r in runs]
+                m = sum(full) / len(full)
+                bed = sd(full)
+                win = sum(h for h in halves if h is not None) / len(halves)
+                cells.append(f"{m:.{dg}f} (beds ± {'–' if bed is None else f'{bed:.{dg}f}'}, windows ± {win:.{dg}f})")
+            out.append(f"| {res} | {label} | {len(runs)} | " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
 
 
 if __name__ == "__main__":
