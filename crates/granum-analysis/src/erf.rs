@@ -72,6 +72,24 @@ fn ssr(x: &[f64], y: &[f64], v: f64, xc: f64, w: f64) -> f64 {
         .sum()
 }
 
+/// JᵀJ (a11, a12, a22) and Jᵀr (g1, g2) of the residuals r = y − f at
+/// (x_c, W), with J = ∂f/∂(x_c, W).
+fn normal_equations(x: &[f64], y: &[f64], v: f64, xc: f64, w: f64) -> [f64; 5] {
+    let mut s = [0.0; 5];
+    for (&xi, &yi) in x.iter().zip(y) {
+        let u = (xi - xc) / w;
+        let e = v * TWO_OVER_SQRT_PI * (-u * u).exp();
+        let (j1, j2) = (-e / w, -e * u / w);
+        let r = yi - v * erf(u);
+        s[0] += j1 * j1;
+        s[1] += j1 * j2;
+        s[2] += j2 * j2;
+        s[3] += j1 * r;
+        s[4] += j2 * r;
+    }
+    s
+}
+
 /// Fits V_y(x) = v erf((x − x_c)/W) to the points (x, V_y) of one row.
 pub fn fit_erf_row(x: &[f64], vy: &[f64], v: f64, z: f64) -> Result<ErfRow, ErfError> {
     let n = x.len();
@@ -94,19 +112,7 @@ pub fn fit_erf_row(x: &[f64], vy: &[f64], v: f64, z: f64) -> Result<ErfRow, ErfE
     let mut cost = ssr(x, vy, v, xc, w);
     let mut lambda = 1e-3;
     for _ in 0..200 {
-        // normal equations of the residuals r = y − f, J = ∂f/∂(x_c, W)
-        let (mut a11, mut a12, mut a22, mut g1, mut g2) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for (&xi, &yi) in x.iter().zip(vy) {
-            let u = (xi - xc) / w;
-            let e = v * TWO_OVER_SQRT_PI * (-u * u).exp();
-            let (j1, j2) = (-e / w, -e * u / w);
-            let r = yi - v * erf(u);
-            a11 += j1 * j1;
-            a12 += j1 * j2;
-            a22 += j2 * j2;
-            g1 += j1 * r;
-            g2 += j2 * r;
-        }
+        let [a11, a12, a22, g1, g2] = normal_equations(x, vy, v, xc, w);
         let mut improved = false;
         for _ in 0..30 {
             let (b11, b22) = (a11 * (1.0 + lambda), a22 * (1.0 + lambda));
@@ -157,17 +163,8 @@ fn finish(
     cost: f64,
 ) -> Result<ErfRow, ErfError> {
     let n = x.len();
-    let (mut a11, mut a12, mut a22) = (0.0, 0.0, 0.0);
-    for &xi in x {
-        let u = (xi - xc) / w;
-        let e = v * TWO_OVER_SQRT_PI * (-u * u).exp();
-        let (j1, j2) = (-e / w, -e * u / w);
-        a11 += j1 * j1;
-        a12 += j1 * j2;
-        a22 += j2 * j2;
-    }
+    let [a11, a12, a22, _, _] = normal_equations(x, vy, v, xc, w);
     let det = a11 * a22 - a12 * a12;
-    debug_assert_eq!(vy.len(), n);
     if !(det > 0.0 && w > 0.0 && w.is_finite() && xc.is_finite()) {
         return Err(ErfError::NoConvergence);
     }

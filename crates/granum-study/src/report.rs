@@ -201,10 +201,14 @@ pub fn build_report(
         };
         rep.steady_state.push((d.names().join(" = "), text));
     }
-    // band wander: every distinct point with block records
+    // band wander and erf fits: every distinct point with block records or fits
+    let mut erf_rows = Vec::new();
     for d in plan.run_order() {
         let dir = plan.point_dir(out, d);
         let Ok(m) = read_metrics(&dir) else { continue };
+        if let Some(e) = &m.erf {
+            erf_rows.push((d.names(), e.clone(), m.profile_x.clone()));
+        }
         let Some(w) = &m.wander else { continue };
         let start = w
             .blocks
@@ -237,15 +241,6 @@ pub fn build_report(
         });
     }
     // the erf collapse: the Fig. 5 runs, else the first four points with fits
-    let mut erf_rows = Vec::new();
-    for d in plan.run_order() {
-        let Ok(m) = read_metrics(&plan.point_dir(out, d)) else {
-            continue;
-        };
-        if let Some(e) = &m.erf {
-            erf_rows.push((d.names(), e.clone(), m.profile_x.clone()));
-        }
-    }
     let fig5: Vec<_> = erf_rows
         .iter()
         .filter(|(names, _, _)| {
