@@ -43,7 +43,10 @@ pub use error::DemError;
 pub use glam::DVec3;
 pub use law::History;
 pub use particles::{Kind, Particles};
-pub use sim::{ContactPartner, ContactView, KernelKind, SimConfig, Simulation, Timings};
+pub use sim::{
+    list_stale, ContactPartner, ContactView, Displacements, KernelKind, SimConfig, Simulation,
+    Timings,
+};
 pub use species::{ContactParams, SpeciesTable};
 pub use state::SimState;
 pub use walls::FlatWall;

@@ -3,6 +3,7 @@
 //! Verlet list must be rebuilt before the forces.
 
 use super::parallel::{chunk_len, chunks_reduce, Shared, PARTICLE_CHUNK};
+use super::split::Displacements;
 use super::store::Simulation;
 use crate::domain::Domain;
 use crate::particles::{Kind, Particles};
@@ -67,8 +68,8 @@ impl Simulation {
                     unsafe { (sp.range(lo, hi), sv.range(lo, hi), sw.range(lo, hi)) };
                 kick_drift_range(&inp, lo, pos, vel, omega)
             },
-            Top2::default(),
-            Top2::merge,
+            Displacements::default(),
+            Displacements::merge,
         );
         self.max_disp = if top.nan {
             f64::INFINITY
@@ -117,53 +118,16 @@ impl Simulation {
             n,
             chunk,
             |a, b| {
-                let mut t = Top2::default();
+                let mut t = Displacements::default();
                 for k in a..b {
                     t.push((disp(k) - c).length_squared());
                 }
                 t
             },
-            Top2::default(),
-            Top2::merge,
+            Displacements::default(),
+            Displacements::merge,
         );
         top.sum() > skin
-    }
-}
-
-/// The two largest of a set of squared displacements (0 when there are
-/// fewer). They are the same values whatever the order in which the set is
-/// visited or split, so merging the chunks' in any order gives the same bits.
-#[derive(Debug, Clone, Copy, Default)]
-struct Top2 {
-    d1: f64,
-    d2: f64,
-    /// Some squared displacement was NaN (it is in neither d1 nor d2).
-    nan: bool,
-}
-
-impl Top2 {
-    #[inline(always)]
-    fn push(&mut self, d: f64) {
-        if d > self.d2 {
-            if d > self.d1 {
-                self.d2 = self.d1;
-                self.d1 = d;
-            } else {
-                self.d2 = d;
-            }
-        }
-    }
-
-    fn merge(mut self, o: Top2) -> Top2 {
-        self.push(o.d1);
-        self.push(o.d2);
-        self.nan |= o.nan;
-        self
-    }
-
-    /// The sum of the two displacements.
-    fn sum(&self) -> f64 {
-        self.d1.sqrt() + self.d2.sqrt()
     }
 }
 
@@ -195,7 +159,7 @@ fn kick_drift_range(
     pos: &mut [DVec3],
     vel: &mut [DVec3],
     omega: &mut [DVec3],
-) -> Top2 {
+) -> Displacements {
     let m = pos.len();
     let (vel, omega) = (&mut vel[..m], &mut omega[..m]);
     let (force, torque) = (&g.force[lo..lo + m], &g.torque[lo..lo + m]);
@@ -217,7 +181,7 @@ fn kick_drift_range(
         *x = g.domain.wrap(*x);
     }
     if g.x_ref.is_empty() {
-        return Top2::default();
+        return Displacements::default();
     }
     let x_ref = &g.x_ref[lo..lo + m];
     let disp2 = |j: usize| g.img.apply(pos[j] - x_ref[j]).length_squared();
@@ -234,15 +198,15 @@ fn kick_drift_range(
         // no particle of the chunk moved half the skin: if another chunk's
         // did, the largest displacement is there, and the second largest
         // is there or this chunk's largest
-        return Top2 {
+        return Displacements {
             d1: top,
             d2: 0.0,
             nan,
         };
     }
-    let mut t = Top2 {
+    let mut t = Displacements {
         nan,
-        ..Top2::default()
+        ..Displacements::default()
     };
     for j in 0..m {
         t.push(disp2(j));

@@ -41,6 +41,7 @@
 //! - `integrate`: the opening kick and drift, and the rebuild test;
 //! - `rebuild`: the Verlet-list rebuild and spring carry-over;
 //! - `forces`: the force pass, gather and closing kick;
+//! - `split`: a step in phases, for a driver that exchanges ghosts between them;
 //! - this module: construction, saved state, accessors and the step loop.
 
 mod buffers;
@@ -53,11 +54,13 @@ mod kernel;
 mod lanes;
 mod parallel;
 mod rebuild;
+mod split;
 mod springs;
 mod store;
 
 pub use config::{KernelKind, SimConfig};
 pub use contacts::{ContactPartner, ContactView};
+pub use split::{list_stale, Displacements};
 pub use store::{Simulation, Timings};
 
 use crate::error::DemError;
@@ -81,6 +84,17 @@ impl Simulation {
         particles: Particles,
         species: SpeciesTable,
         walls: Vec<FlatWall>,
+    ) -> Result<Self, DemError> {
+        Self::build(cfg, particles, species, walls, None)
+    }
+
+    /// [`Self::new`], with the thread pool `reuse` where given.
+    fn build(
+        cfg: SimConfig,
+        particles: Particles,
+        species: SpeciesTable,
+        walls: Vec<FlatWall>,
+        reuse: Option<Arc<rayon::ThreadPool>>,
     ) -> Result<Self, DemError> {
         species.validate().map_err(DemError::InvalidSetup)?;
         if !(cfg.dt.is_finite() && cfg.dt > 0.0) {
@@ -137,7 +151,9 @@ impl Simulation {
                 });
             }
         }
-        let pool = if cfg.threads > 1 {
+        let pool = if let Some(pool) = reuse {
+            Some(pool)
+        } else if cfg.threads > 1 {
             Some(Arc::new(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(cfg.threads)

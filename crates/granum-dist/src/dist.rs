@@ -1,0 +1,657 @@
+//! One cell over several ranks: each rank steps its slab's particles with
+//! copies of its neighbours' particles near its border (ghosts).
+//!
+//! Per step (docs/physics.md §2 for the step itself):
+//! 1. every rank kicks and drifts its particles ([`Simulation::begin_step`]);
+//! 2. one all-to-all sends each ghost's new position, velocity and angular
+//!    velocity from its owner, with each rank's status (the two largest
+//!    displacements of its own particles since the list build, and an
+//!    error, if its last step failed); every rank merges the statuses the
+//!    same way, so all decide alike whether the Verlet list is still
+//!    complete, and all stop, naming the rank, when one failed;
+//! 3. when the list is stale, particles move to the rank whose slab now
+//!    holds them, with their wall springs, and every touching pair's
+//!    springs go to the ranks of both particles; then each rank sends
+//!    copies of its particles within the ghost depth of another slab, and
+//!    builds its list over its particles and ghosts;
+//! 4. every rank computes the forces and the closing kick
+//!    ([`Simulation::end_step`]). Its particles' forces equal those of one
+//!    process to the bit: a pair's force depends on the two particles'
+//!    states and springs only, and each particle's sum runs over its
+//!    partners in id order. Ghosts' forces are incomplete and thrown away.
+//!
+//! The ghost depth is the skin plus the largest diameter: every Verlet
+//! candidate of a rank's particle (centres closer than r_a + r_b + skin at
+//! the build) is then in its list, and no particle changes rank between
+//! builds.
+
+use crate::comm::{Comm, CommError};
+use crate::slabs::Slabs;
+use crate::wire::{copy_particle, Reader, Writer};
+use granum_dem::{
+    list_stale, DVec3, DemError, Displacements, FlatWall, History, Particles, SimConfig, SimState,
+    Simulation, SpeciesTable,
+};
+use std::collections::HashMap;
+
+/// Why a distributed run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum DistError {
+    /// This rank's simulation failed.
+    #[error("rank {rank}: {source}")]
+    Dem {
+        /// This rank.
+        rank: usize,
+        /// What failed.
+        #[source]
+        source: DemError,
+    },
+    /// Another rank's simulation failed; every rank stops.
+    #[error("rank {rank} failed: {message}")]
+    Peer {
+        /// The rank that failed (the lowest, when several did).
+        rank: usize,
+        /// Its error.
+        message: String,
+    },
+    /// The transport failed.
+    #[error(transparent)]
+    Comm(#[from] CommError),
+}
+
+/// Counts of the decomposition, for logs and scaling estimates.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DistCounts {
+    /// Particles this rank owns.
+    pub owned: usize,
+    /// Ghost copies this rank holds.
+    pub ghosts: usize,
+    /// Bytes this rank sent per step in the ghost refresh (to other ranks).
+    pub refresh_bytes: usize,
+}
+
+/// One rank's share of a cell.
+pub struct DistSim<C: Comm> {
+    comm: C,
+    slabs: Slabs,
+    depth: f64,
+    local: Simulation,
+    n_owned: usize,
+    /// Per rank: local indices of this rank's particles that are ghosts there.
+    send: Vec<Vec<u32>>,
+    /// Per rank: local indices of the ghosts it owns, in the order it sends them.
+    recv: Vec<Vec<u32>>,
+    /// An error of this rank's last [`Simulation::end_step`], reported to
+    /// the others at the next exchange.
+    failed: Option<DemError>,
+    migrations: u64,
+}
+
+/// Bytes of one ghost's refresh: position, velocity, angular velocity.
+const REFRESH_BYTES: usize = 72;
+
+impl<C: Comm> DistSim<C> {
+    /// Splits `state` (the whole cell, the same on every rank) into slabs
+    /// along `axis` balanced by particle count, and keeps this rank's.
+    /// `cfg` is the one-process configuration (its spatial sort is turned
+    /// off: this rank's particles must stay ahead of its ghosts, and are
+    /// sorted here instead).
+    pub fn new(
+        comm: C,
+        mut cfg: SimConfig,
+        state: SimState,
+        species: SpeciesTable,
+        walls: Vec<FlatWall>,
+        axis: usize,
+    ) -> Result<Self, DistError> {
+        let rank = comm.rank();
+        let coords: Vec<f64> = state.particles.pos.iter().map(|x| x[axis]).collect();
+        let slabs = Slabs::balanced(&cfg.domain, axis, comm.size(), &coords);
+        let depth = cfg.skin + 2.0 * state.particles.max_radius();
+        cfg.spatial_sort = false;
+        let dem = |source| DistError::Dem { rank, source };
+        let empty = SimState {
+            particles: Particles::new(),
+            pair_history: Vec::new(),
+            wall_history: Vec::new(),
+            ..state.clone()
+        };
+        let local = Simulation::from_state(cfg, empty, species, walls).map_err(dem)?;
+        let mut d = DistSim {
+            comm,
+            slabs,
+            depth,
+            local,
+            n_owned: 0,
+            send: Vec::new(),
+            recv: Vec::new(),
+            failed: None,
+            migrations: 0,
+        };
+        // every rank holds the whole state: each takes its particles, and
+        // the ghosts it needs, without sending anything
+        let p = &state.particles;
+        let me = d.comm.rank();
+        let mut owned = Particles::new();
+        let mut ghosts: Vec<(usize, usize)> = Vec::new();
+        for k in 0..p.len() {
+            let o = d.slabs.owner(p.pos[k]);
+            if o == me {
+                copy_particle(p, k, &mut owned);
+            } else if d.slabs.distance(me, p.pos[k]) < d.depth {
+                ghosts.push((o, k));
+            }
+        }
+        let mut ghost_p = Particles::new();
+        let mut ghost_src = Vec::new();
+        ghosts.sort_by_key(|&(o, k)| (o, p.id[k]));
+        for &(o, k) in &ghosts {
+            copy_particle(p, k, &mut ghost_p);
+            ghost_src.push(o);
+        }
+        let ids: std::collections::HashSet<u32> = owned.id.iter().copied().collect();
+        let pairs = state
+            .pair_history
+            .iter()
+            .filter(|c| ids.contains(&c.0) || ids.contains(&c.1))
+            .copied()
+            .collect();
+        let wall = state
+            .wall_history
+            .iter()
+            .filter(|c| ids.contains(&c.0))
+            .copied()
+            .collect();
+        let header = (state.time, state.step, state.forces_ready);
+        d.load(header, owned, ghost_p, &ghost_src, pairs, wall)?;
+        // the lists of what to send each step: this rank's particles near
+        // another's slab, in id order (as that rank took them above)
+        d.send = d.near_other_slabs();
+        Ok(d)
+    }
+
+    /// This rank's number and the number of ranks.
+    pub fn rank(&self) -> (usize, usize) {
+        (self.comm.rank(), self.comm.size())
+    }
+
+    /// The slabs.
+    pub fn slabs(&self) -> &Slabs {
+        &self.slabs
+    }
+
+    /// The ghost depth.
+    pub fn ghost_depth(&self) -> f64 {
+        self.depth
+    }
+
+    /// This rank's simulation: its particles first (`0..owned`), then its
+    /// ghosts.
+    pub fn local(&self) -> &Simulation {
+        &self.local
+    }
+
+    /// Times particles moved between ranks (each at a list rebuild).
+    pub fn migrations(&self) -> u64 {
+        self.migrations
+    }
+
+    /// This rank's counts.
+    pub fn counts(&self) -> DistCounts {
+        DistCounts {
+            owned: self.n_owned,
+            ghosts: self.local.particles().len() - self.n_owned,
+            refresh_bytes: self
+                .send
+                .iter()
+                .enumerate()
+                .filter(|&(r, _)| r != self.comm.rank())
+                .map(|(_, s)| s.len() * REFRESH_BYTES)
+                .sum(),
+        }
+    }
+
+    /// Every rank's counts, by rank (collective).
+    pub fn all_counts(&self) -> Result<Vec<DistCounts>, DistError> {
+        let c = self.counts();
+        let mut w = Writer::new();
+        for v in [c.owned, c.ghosts, c.refresh_bytes] {
+            w.u64(v as u64);
+        }
+        let all = self.comm.all_gather(&w.0)?;
+        Ok(all
+            .iter()
+            .map(|b| {
+                let mut r = Reader::new(b);
+                DistCounts {
+                    owned: r.u64() as usize,
+                    ghosts: r.u64() as usize,
+                    refresh_bytes: r.u64() as usize,
+                }
+            })
+            .collect())
+    }
+
+    /// The largest rank's particle count over the mean (1 = balanced), and
+    /// every rank's count (collective).
+    pub fn imbalance(&self) -> Result<(f64, Vec<usize>), DistError> {
+        let owned: Vec<usize> = self.all_counts()?.iter().map(|c| c.owned).collect();
+        let mean = owned.iter().sum::<usize>() as f64 / owned.len() as f64;
+        let max = owned.iter().copied().max().unwrap_or(0) as f64;
+        Ok((if mean > 0.0 { max / mean } else { 1.0 }, owned))
+    }
+
+    /// Advances `n` steps (collective). The contacts' couples of the last
+    /// step are kept, as [`Simulation::run`] does.
+    pub fn run(&mut self, n: u64) -> Result<(), DistError> {
+        for left in (0..n).rev() {
+            let began = match self.failed.take() {
+                Some(e) => Err(e),
+                None => self.local.begin_step(),
+            };
+            let stale = self.refresh(began.err())?;
+            if stale {
+                self.migrate()?;
+            }
+            if let Err(e) = self.local.end_step(left == 0) {
+                self.failed = Some(e);
+            }
+        }
+        // the last step's failure, if any, reaches every rank now
+        let last = self.failed.take();
+        self.statuses(last, Displacements::default())?;
+        Ok(())
+    }
+
+    /// Sends every rank this rank's status (and `error`), returns the
+    /// merged displacements, or stops every rank when one reported an
+    /// error (collective).
+    fn statuses(
+        &self,
+        error: Option<DemError>,
+        mine: Displacements,
+    ) -> Result<Displacements, DistError> {
+        let mut w = Writer::new();
+        put_status(&mut w, &error, mine);
+        let all = self.comm.all_gather(&w.0)?;
+        let mut merged = Displacements::default();
+        for (r, b) in all.iter().enumerate() {
+            let mut rd = Reader::new(b);
+            let (err, d) = get_status(&mut rd);
+            if let Some(message) = err {
+                return Err(self.stop(r, message, error));
+            }
+            merged = merged.merge(d);
+        }
+        Ok(merged)
+    }
+
+    /// The error every rank returns when rank `r` reported `message`: this
+    /// rank's own, if it is the one.
+    fn stop(&self, r: usize, message: String, mine: Option<DemError>) -> DistError {
+        match mine {
+            Some(source) if r == self.comm.rank() => DistError::Dem { rank: r, source },
+            _ => DistError::Peer { rank: r, message },
+        }
+    }
+
+    /// Phase 2: the ghosts' motion from their owners and every rank's
+    /// status; returns whether the Verlet list is stale (collective).
+    fn refresh(&mut self, error: Option<DemError>) -> Result<bool, DistError> {
+        let me = self.comm.rank();
+        let mine = self.local.displacements(0..self.n_owned);
+        let p = self.local.particles();
+        let out: Vec<Vec<u8>> = self
+            .send
+            .iter()
+            .enumerate()
+            .map(|(r, idx)| {
+                let mut w = Writer(Vec::with_capacity(64 + idx.len() * REFRESH_BYTES));
+                put_status(&mut w, &error, mine);
+                if r != me {
+                    for &k in idx {
+                        let k = k as usize;
+                        w.vec3(p.pos[k]);
+                        w.vec3(p.vel[k]);
+                        w.vec3(p.omega[k]);
+                    }
+                }
+                w.0
+            })
+            .collect();
+        let back = self.comm.all_to_all(out)?;
+        let mut merged = Displacements::default();
+        let mut first_error = None;
+        for (r, b) in back.iter().enumerate() {
+            let mut rd = Reader::new(b);
+            let (err, d) = get_status(&mut rd);
+            if let Some(m) = err {
+                first_error.get_or_insert((r, m));
+                continue;
+            }
+            merged = merged.merge(d);
+            if r != me {
+                for &k in &self.recv[r] {
+                    let (x, v, w) = (rd.vec3(), rd.vec3(), rd.vec3());
+                    self.local.set_motion(k as usize, x, v, w);
+                }
+            }
+        }
+        if let Some((r, m)) = first_error {
+            return Err(self.stop(r, m, error));
+        }
+        let skin = self.local.list_skin();
+        let n = self.n_owned;
+        // the shifted test needs the bounding box of all displacements,
+        // then everyone's displacements from its centre: two more rounds,
+        // only when some particle moved half the skin
+        let mut shifted_err = None;
+        let stale = list_stale(skin, merged, || {
+            match self.shifted(n) {
+                Ok(d) => d,
+                Err(e) => {
+                    shifted_err = Some(e);
+                    // stale either way: the error stops the run below
+                    Displacements {
+                        nan: true,
+                        ..Default::default()
+                    }
+                }
+            }
+        });
+        if let Some(e) = shifted_err {
+            return Err(e);
+        }
+        Ok(stale)
+    }
+
+    /// Every rank's displacements relative to the centre of the bounding
+    /// box of all ranks' displacements (collective).
+    fn shifted(&self, n: usize) -> Result<Displacements, DistError> {
+        let (lo, hi) = self.local.displacement_bounds(0..n);
+        let mut w = Writer::new();
+        w.vec3(lo);
+        w.vec3(hi);
+        let all = self.comm.all_gather(&w.0)?;
+        let (mut glo, mut ghi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for b in &all {
+            let mut r = Reader::new(b);
+            glo = glo.min(r.vec3());
+            ghi = ghi.max(r.vec3());
+        }
+        let c = 0.5 * (glo + ghi);
+        let mine = self.local.shifted_displacements(0..n, c);
+        self.statuses(None, mine)
+    }
+
+    /// Phase 3 on a stale list: particles to their new ranks with their
+    /// springs, new ghosts, a new list (collective).
+    fn migrate(&mut self) -> Result<(), DistError> {
+        let me = self.comm.rank();
+        let size = self.comm.size();
+        let st = self.local.state();
+        let p = &st.particles;
+        let n_owned = self.n_owned;
+        // storage order of the local state is the simulation's: own first
+        let owner_of: HashMap<u32, usize> = (0..p.len())
+            .map(|k| (p.id[k], self.slabs.owner(p.pos[k])))
+            .collect();
+        let mine: std::collections::HashSet<u32> = p.id[..n_owned].iter().copied().collect();
+        let mut wall_of: HashMap<u32, Vec<(u32, History)>> = HashMap::new();
+        for &(id, w, h) in &st.wall_history {
+            if mine.contains(&id) {
+                wall_of.entry(id).or_default().push((w, h));
+            }
+        }
+        // message layout: particles (each with its wall springs), then pairs
+        let mut parts: Vec<Writer> = (0..size).map(|_| Writer::new()).collect();
+        let mut counts = vec![0u32; size];
+        let mut body: Vec<Writer> = (0..size).map(|_| Writer::new()).collect();
+        for k in 0..n_owned {
+            let d = owner_of[&p.id[k]];
+            body[d].particle(p, k);
+            let ws = wall_of.get(&p.id[k]).map_or(&[][..], |v| &v[..]);
+            body[d].u32(ws.len() as u32);
+            for (w, h) in ws {
+                body[d].u32(*w);
+                body[d].history(h);
+            }
+            counts[d] += 1;
+        }
+        let mut pair_msgs: Vec<Vec<(u32, u32, History)>> = vec![Vec::new(); size];
+        for c in &st.pair_history {
+            if !(mine.contains(&c.0) || mine.contains(&c.1)) {
+                continue;
+            }
+            let (oa, ob) = (owner_of[&c.0], owner_of[&c.1]);
+            pair_msgs[oa].push(*c);
+            if ob != oa {
+                pair_msgs[ob].push(*c);
+            }
+        }
+        for d in 0..size {
+            parts[d].u32(counts[d]);
+            parts[d].0.extend_from_slice(&body[d].0);
+            parts[d].u32(pair_msgs[d].len() as u32);
+            for c in &pair_msgs[d] {
+                parts[d].contact(c);
+            }
+        }
+        let back = self.comm.all_to_all(parts.into_iter().map(|w| w.0).collect())?;
+        let mut owned = Particles::new();
+        let mut walls: Vec<(u32, u32, History)> = Vec::new();
+        let mut pairs: Vec<(u32, u32, History)> = Vec::new();
+        for b in &back {
+            let mut r = Reader::new(b);
+            for _ in 0..r.u32() {
+                r.particle(&mut owned);
+                let id = *owned.id.last().expect("just read");
+                for _ in 0..r.u32() {
+                    let w = r.u32();
+                    walls.push((id, w, r.history()));
+                }
+            }
+            for _ in 0..r.u32() {
+                pairs.push(r.contact());
+            }
+            debug_assert!(r.done());
+        }
+        // the same pair arrives from both its particles' old ranks, with
+        // the same springs
+        pairs.sort_by_key(|c| (c.0, c.1));
+        pairs.dedup_by_key(|c| (c.0, c.1));
+        walls.sort_by_key(|c| (c.0, c.1));
+        // ghosts: copies of the new own particles near other slabs, in id order
+        let mut order: Vec<usize> = (0..owned.len()).collect();
+        order.sort_by_key(|&k| owned.id[k]);
+        let mut out: Vec<Writer> = (0..size).map(|_| Writer::new()).collect();
+        let mut n_out = vec![0u32; size];
+        let mut body: Vec<Writer> = (0..size).map(|_| Writer::new()).collect();
+        for &k in &order {
+            for (r, b) in body.iter_mut().enumerate() {
+                if r != me && self.slabs.distance(r, owned.pos[k]) < self.depth {
+                    b.particle(&owned, k);
+                    n_out[r] += 1;
+                }
+            }
+        }
+        for r in 0..size {
+            out[r].u32(n_out[r]);
+            out[r].0.extend_from_slice(&body[r].0);
+        }
+        let back = self.comm.all_to_all(out.into_iter().map(|w| w.0).collect())?;
+        let mut ghosts = Particles::new();
+        let mut src = Vec::new();
+        for (s, b) in back.iter().enumerate() {
+            let mut r = Reader::new(b);
+            for _ in 0..r.u32() {
+                r.particle(&mut ghosts);
+                src.push(s);
+            }
+        }
+        let header = (st.time, st.step, st.forces_ready);
+        self.load(header, owned, ghosts, &src, pairs, walls)?;
+        self.send = self.near_other_slabs();
+        self.migrations += 1;
+        Ok(())
+    }
+
+    /// Per rank, the local indices of this rank's particles within the
+    /// ghost depth of that rank's slab, in id order (the order in which
+    /// ghosts are sent and taken).
+    fn near_other_slabs(&self) -> Vec<Vec<u32>> {
+        let me = self.comm.rank();
+        let p = self.local.particles();
+        let mut order: Vec<usize> = (0..self.n_owned).collect();
+        order.sort_by_key(|&k| p.id[k]);
+        (0..self.comm.size())
+            .map(|r| {
+                if r == me {
+                    return Vec::new();
+                }
+                order
+                    .iter()
+                    .filter(|&&k| self.slabs.distance(r, p.pos[k]) < self.depth)
+                    .map(|&k| k as u32)
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Loads this rank's particles (sorted in space) and its ghosts (`src`:
+    /// each ghost's owner; per owner in id order) with the springs.
+    fn load(
+        &mut self,
+        (time, step, forces_ready): (f64, u64, bool),
+        owned: Particles,
+        ghosts: Particles,
+        src: &[usize],
+        pair_history: Vec<(u32, u32, History)>,
+        wall_history: Vec<(u32, u32, History)>,
+    ) -> Result<(), DistError> {
+        let rank = self.comm.rank();
+        let cell = self.depth;
+        let key = |x: DVec3| {
+            let c = |v: f64| (v / cell).floor() as i64;
+            (c(x.y), c(x.z), c(x.x))
+        };
+        let mut order: Vec<usize> = (0..owned.len()).collect();
+        order.sort_by_key(|&k| (key(owned.pos[k]), owned.id[k]));
+        let mut all = Particles::new();
+        for &k in &order {
+            copy_particle(&owned, k, &mut all);
+        }
+        self.n_owned = all.len();
+        let mut gorder: Vec<usize> = (0..ghosts.len()).collect();
+        gorder.sort_by_key(|&k| (key(ghosts.pos[k]), ghosts.id[k]));
+        let mut recv: Vec<Vec<(u32, u32)>> = vec![Vec::new(); self.comm.size()];
+        for &k in &gorder {
+            recv[src[k]].push((ghosts.id[k], all.len() as u32));
+            copy_particle(&ghosts, k, &mut all);
+        }
+        self.recv = recv
+            .into_iter()
+            .map(|mut v| {
+                v.sort_unstable();
+                v.into_iter().map(|(_, at)| at).collect()
+            })
+            .collect();
+        let state = SimState {
+            time,
+            step,
+            particles: all,
+            forces_ready,
+            pair_history,
+            wall_history,
+        };
+        self.local
+            .replace_state(state)
+            .map_err(|source| DistError::Dem { rank, source })
+    }
+
+    /// The whole cell's state, on every rank (collective): every particle
+    /// (in id order), the springs of every touching pair (sent by the rank
+    /// of its lower-id particle) and wall contact, sorted as
+    /// [`Simulation::state`] sorts them.
+    pub fn global_state(&self) -> Result<SimState, DistError> {
+        let st = self.local.state();
+        let p = &st.particles;
+        let mine: std::collections::HashSet<u32> =
+            p.id[..self.n_owned].iter().copied().collect();
+        let mut w = Writer::new();
+        w.u32(self.n_owned as u32);
+        for k in 0..self.n_owned {
+            w.particle(p, k);
+        }
+        let pairs: Vec<_> = st
+            .pair_history
+            .iter()
+            .filter(|c| mine.contains(&c.0))
+            .collect();
+        w.u32(pairs.len() as u32);
+        for c in pairs {
+            w.contact(c);
+        }
+        let walls: Vec<_> = st
+            .wall_history
+            .iter()
+            .filter(|c| mine.contains(&c.0))
+            .collect();
+        w.u32(walls.len() as u32);
+        for c in walls {
+            w.contact(c);
+        }
+        let all = self.comm.all_gather(&w.0)?;
+        let mut parts = Particles::new();
+        let mut pair_history = Vec::new();
+        let mut wall_history = Vec::new();
+        for b in &all {
+            let mut r = Reader::new(b);
+            for _ in 0..r.u32() {
+                r.particle(&mut parts);
+            }
+            for _ in 0..r.u32() {
+                pair_history.push(r.contact());
+            }
+            for _ in 0..r.u32() {
+                wall_history.push(r.contact());
+            }
+        }
+        let mut order: Vec<usize> = (0..parts.len()).collect();
+        order.sort_by_key(|&k| parts.id[k]);
+        parts.permute(&order);
+        pair_history.sort_by_key(|c| (c.0, c.1));
+        wall_history.sort_by_key(|c| (c.0, c.1));
+        Ok(SimState {
+            time: st.time,
+            step: st.step,
+            particles: parts,
+            forces_ready: st.forces_ready,
+            pair_history,
+            wall_history,
+        })
+    }
+}
+
+fn put_status(w: &mut Writer, error: &Option<DemError>, d: Displacements) {
+    match error {
+        Some(e) => {
+            w.u8(1);
+            w.str(&e.to_string());
+        }
+        None => w.u8(0),
+    }
+    w.f64(d.d1);
+    w.f64(d.d2);
+    w.u8(d.nan as u8);
+}
+
+fn get_status(r: &mut Reader) -> (Option<String>, Displacements) {
+    let err = (r.u8() == 1).then(|| r.str());
+    let d = Displacements {
+        d1: r.f64(),
+        d2: r.f64(),
+        nan: r.u8() == 1,
+    };
+    (err, d)
+}

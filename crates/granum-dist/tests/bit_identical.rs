@@ -1,0 +1,195 @@
+//! A cell stepped over 1-4 ranks (threads of this process, 1 or 2 threads
+//! each) gives the one-process result to the bit: positions, velocities,
+//! angular velocities, forces, torques and every spring, after steps in
+//! which particles cross slabs and change rank.
+//!
+//! The cell: a ~2000-particle polydisperse packing with sliding, rolling
+//! and torsion friction, periodic in x and y, a fixed bottom layer dragged
+//! along y (across the slab cuts and the periodic boundary), a floor wall,
+//! gravity, at the study's step t_c/10. Poured and settled once on one
+//! process; every configuration continues from that state.
+
+use granum_dem::*;
+use granum_dist::{DistSim, LocalComm};
+
+const N_SIDE: usize = 10;
+const SPACING: f64 = 1.12;
+const K_N: f64 = 2000.0;
+const GAMMA: f64 = 2.5;
+
+/// Deterministic numbers in [0, 1) (a 64-bit LCG: the test needs spread,
+/// not quality).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn vec(&mut self, a: f64) -> DVec3 {
+        DVec3::new(
+            a * (2.0 * self.next() - 1.0),
+            a * (2.0 * self.next() - 1.0),
+            a * (2.0 * self.next() - 1.0),
+        )
+    }
+}
+
+fn tc_pair() -> f64 {
+    let m = 0.5;
+    std::f64::consts::PI / (K_N / m - (GAMMA / (2.0 * m)).powi(2)).sqrt()
+}
+
+fn setup(threads: usize) -> (SimConfig, Particles, SpeciesTable, Vec<FlatWall>) {
+    let l = N_SIDE as f64 * SPACING;
+    let mut rng = Lcg(2000);
+    let mut p = Particles::new();
+    for i in 0..N_SIDE {
+        for j in 0..N_SIDE {
+            let x = DVec3::new((i as f64 + 0.5) * SPACING, (j as f64 + 0.5) * SPACING, 0.0);
+            p.add_with_mass(x, 0.5, 1.0, 0, Kind::Fixed);
+        }
+    }
+    for k in 0..19 {
+        for i in 0..N_SIDE {
+            for j in 0..N_SIDE {
+                let x = DVec3::new(
+                    (i as f64 + 0.5) * SPACING,
+                    (j as f64 + 0.5) * SPACING,
+                    1.06 * (k + 1) as f64,
+                ) + rng.vec(0.02);
+                let r = 0.45 + 0.1 * rng.next();
+                let a = p.add_with_mass(x, r, 8.0 * r * r * r, 0, Kind::Free);
+                p.vel[a] = rng.vec(0.3);
+                p.omega[a] = rng.vec(1.0);
+            }
+        }
+    }
+    let domain = Domain::new(
+        DVec3::new(0.0, 0.0, -5.0),
+        DVec3::new(l, l, 40.0),
+        [true, true, false],
+    );
+    let mut cfg = SimConfig::new(tc_pair() / 10.0, domain);
+    cfg.gravity = DVec3::new(0.0, 0.0, -1.0);
+    cfg.threads = threads;
+    let floor = FlatWall::new(DVec3::new(0.0, 0.0, -0.5), DVec3::new(0.0, 0.0, -1.0), 0);
+    let species = SpeciesTable::uniform(1, ContactParams::study(K_N, GAMMA, 0.5, 0.5, 0.5));
+    (cfg, p, species, vec![floor])
+}
+
+/// The settled packing with the bottom layer set moving along y.
+fn settled() -> SimState {
+    let (cfg, p, species, walls) = setup(1);
+    let mut s = Simulation::new(cfg, p, species, walls).unwrap();
+    s.run(2500).unwrap();
+    // fast enough that the bottom layer crosses every slab cut
+    s.set_fixed_velocity(|_, _| Some(DVec3::new(0.0, 0.4, 0.0)));
+    s.state()
+}
+
+const STEPS: u64 = 1200;
+
+/// Every bit of a state, particles in id order.
+fn bits(s: &SimState) -> (Vec<(u32, [u64; 15])>, Vec<(u32, u32, [u64; 9])>) {
+    let p = &s.particles;
+    let mut parts: Vec<(u32, [u64; 15])> = (0..p.len())
+        .map(|k| {
+            let mut b = [0u64; 15];
+            for (i, v) in [p.pos[k], p.vel[k], p.omega[k], p.force[k], p.torque[k]]
+                .iter()
+                .enumerate()
+            {
+                b[3 * i] = v.x.to_bits();
+                b[3 * i + 1] = v.y.to_bits();
+                b[3 * i + 2] = v.z.to_bits();
+            }
+            (p.id[k], b)
+        })
+        .collect();
+    parts.sort_by_key(|x| x.0);
+    let mut springs = Vec::new();
+    for (tag, list) in [(0u32, &s.pair_history), (1u32 << 31, &s.wall_history)] {
+        for (a, b, h) in list {
+            let v = [h.sliding, h.rolling, h.torsion];
+            let mut w = [0u64; 9];
+            for i in 0..3 {
+                w[3 * i] = v[i].x.to_bits();
+                w[3 * i + 1] = v[i].y.to_bits();
+                w[3 * i + 2] = v[i].z.to_bits();
+            }
+            springs.push((*a | tag, *b, w));
+        }
+    }
+    (parts, springs)
+}
+
+#[test]
+fn ranks_and_threads_give_the_one_process_bits() {
+    let start = settled();
+    let (cfg, _, species, walls) = setup(1);
+    let mut one =
+        Simulation::from_state(cfg, start.clone(), species.clone(), walls.clone()).unwrap();
+    one.run(STEPS).unwrap();
+    let want = bits(&one.state());
+    assert!(want.1.len() > 3000, "contacts are active: {}", want.1.len());
+    for (ranks, threads) in [(1, 1), (2, 1), (3, 1), (4, 1), (2, 2), (3, 2)] {
+        let out = LocalComm::run(ranks, |c| {
+            let (cfg, _, species, walls) = setup(threads);
+            let mut d = DistSim::new(c, cfg, start.clone(), species, walls, 1).unwrap();
+            let before = d.imbalance().unwrap();
+            // in two calls, as a driver that samples between runs does
+            d.run(STEPS / 2).unwrap();
+            d.run(STEPS - STEPS / 2).unwrap();
+            (
+                d.global_state().unwrap(),
+                d.migrations(),
+                d.counts(),
+                before,
+            )
+        });
+        for (r, (state, migrations, counts, (imbalance, owned))) in out.iter().enumerate() {
+            assert_eq!(state.step, one.step_count());
+            assert!(
+                bits(state) == want,
+                "{ranks} ranks x {threads} threads: rank {r}'s state differs"
+            );
+            if ranks > 1 {
+                assert!(*migrations > 0, "particles changed rank");
+                assert!(counts.ghosts > 0);
+                assert!(*imbalance < 1.01, "balanced by count: {owned:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_failing_rank_stops_every_rank_with_its_name() {
+    let start = settled();
+    let out = LocalComm::run(3, |c| {
+        let (mut cfg, _, species, walls) = setup(1);
+        // an overlap limit the packing exceeds somewhere: some rank fails
+        // first, the others must stop too rather than wait for it
+        cfg.max_overlap_fraction = 1e-4;
+        let mut d = DistSim::new(c, cfg, start.clone(), species, walls, 1).unwrap();
+        d.run(50).map_err(|e| e.to_string())
+    });
+    let msgs: Vec<String> = out.into_iter().map(|r| r.unwrap_err()).collect();
+    // every rank names the same failing rank
+    let named: Vec<&str> = msgs
+        .iter()
+        .map(|m| m.split(':').next().unwrap_or(""))
+        .collect();
+    assert!(named.iter().all(|n| n.starts_with("rank ")), "{msgs:?}");
+    let failing = |m: &str| {
+        m.trim_start_matches("rank ")
+            .split([' ', ':'])
+            .next()
+            .unwrap_or("")
+            .to_string()
+    };
+    let first = failing(&msgs[0]);
+    assert!(msgs.iter().all(|m| failing(m) == first), "{msgs:?}");
+}
