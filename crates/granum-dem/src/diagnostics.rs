@@ -4,11 +4,13 @@
 //! the drivers' kinetic energy is translational only, free particles only.
 //! The time-step check lives in [`crate::timestep`] (re-exported here).
 
-use crate::particles::Kind;
-use crate::sim::{ContactPartner, Simulation};
+use crate::particles::{Kind, Particles};
+use crate::sim::{ContactPartner, ContactView, Simulation};
+use crate::species::SpeciesTable;
 pub use crate::timestep::{
     collision_time, mode_time, restitution, step_limit, ModeTime, StepLimit,
 };
+use crate::walls::FlatWall;
 
 /// A snapshot of global quantities.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -53,50 +55,79 @@ impl Simulation {
     /// of the engine's spatially sorted storage, so the figures are
     /// bit-identical between a run and the same run resumed from a checkpoint.
     pub fn diagnostics(&self) -> Diagnostics {
-        let p = self.particles();
+        let (p, species, walls) = (self.particles(), self.species(), self.walls());
+        // each contact's terms in parallel with several threads; summed in
+        // key order by `assemble`
+        let terms = self.map_contacts(|c| contact_terms(&c, p, species, walls));
+        let order = self.order_by_id();
+        Diagnostics::assemble(
+            self.time(),
+            self.step_count(),
+            p,
+            order.iter().map(|&k| k as usize),
+            terms,
+        )
+    }
+}
+
+/// One contact's part of the [`Diagnostics`]: its sort key (P's id, then
+/// I's id; walls after every particle), its four elastic energies, its
+/// overlap and its overlap over the smaller radius.
+pub fn contact_terms(
+    c: &ContactView,
+    p: &Particles,
+    species: &SpeciesTable,
+    walls: &[FlatWall],
+) -> ContactTerms {
+    let (par, rmin, key) = match c.partner {
+        ContactPartner::Particle(i) => (
+            species.get(p.species[c.p], p.species[i]),
+            p.radius[c.p].min(p.radius[i]),
+            ((p.id[c.p] as u64) << 32) | p.id[i] as u64,
+        ),
+        ContactPartner::Wall(w) => (
+            species.get(p.species[c.p], walls[w].species),
+            p.radius[c.p],
+            ((p.id[c.p] as u64) << 32) | (u32::MAX - w as u32) as u64,
+        ),
+    };
+    (
+        key,
+        [
+            0.5 * par.k_n * c.delta * c.delta,
+            0.5 * par.k_s * c.history.sliding.length_squared(),
+            0.5 * par.k_r * c.history.rolling.length_squared(),
+            0.5 * par.k_t * c.history.torsion.length_squared(),
+        ],
+        c.delta,
+        c.delta / rmin,
+    )
+}
+
+/// See [`contact_terms`].
+pub type ContactTerms = (u64, [f64; 4], f64, f64);
+
+impl Diagnostics {
+    /// The diagnostics of particles `p`, visited in id order by `by_id`
+    /// (indices into `p`), and of the contacts' `terms` (any order: they
+    /// are summed by key). The same bits for the same particles and
+    /// contacts, however they are stored or computed.
+    pub fn assemble(
+        time: f64,
+        step: u64,
+        p: &Particles,
+        by_id: impl Iterator<Item = usize>,
+        terms: Vec<ContactTerms>,
+    ) -> Diagnostics {
         let mut d = Diagnostics {
-            time: self.time(),
-            step: self.step_count(),
+            time,
+            step,
             ..Default::default()
         };
-        let order = self.order_by_id();
-        let free = order
-            .iter()
-            .map(|&k| k as usize)
-            .filter(|&k| p.kind[k] == Kind::Free);
-        for k in free {
+        for k in by_id.filter(|&k| p.kind[k] == Kind::Free) {
             d.e_kin_trans += 0.5 * p.mass[k] * p.vel[k].length_squared();
             d.e_kin_rot += 0.5 * p.inertia(k) * p.omega[k].length_squared();
         }
-        let species = self.species();
-        let walls = self.walls();
-        // each contact's sort key, energies, overlap and overlap ratio (in
-        // parallel with several threads; then summed in key order below)
-        let terms = self.map_contacts(|c| {
-            let (par, rmin, key) = match c.partner {
-                ContactPartner::Particle(i) => (
-                    species.get(p.species[c.p], p.species[i]),
-                    p.radius[c.p].min(p.radius[i]),
-                    ((p.id[c.p] as u64) << 32) | p.id[i] as u64,
-                ),
-                ContactPartner::Wall(w) => (
-                    species.get(p.species[c.p], walls[w].species),
-                    p.radius[c.p],
-                    ((p.id[c.p] as u64) << 32) | (u32::MAX - w as u32) as u64,
-                ),
-            };
-            (
-                key,
-                [
-                    0.5 * par.k_n * c.delta * c.delta,
-                    0.5 * par.k_s * c.history.sliding.length_squared(),
-                    0.5 * par.k_r * c.history.rolling.length_squared(),
-                    0.5 * par.k_t * c.history.torsion.length_squared(),
-                ],
-                c.delta,
-                c.delta / rmin,
-            )
-        });
         let mut sums: Vec<(u64, [f64; 4])> = terms
             .into_iter()
             .map(|(key, e, delta, ratio)| {

@@ -87,4 +87,8 @@ pub enum DemError {
     /// Invalid set-up (parameters, sizes, species).
     #[error("invalid set-up: {0}")]
     InvalidSetup(String),
+    /// Another process running part of the same cell failed, or the
+    /// connection to it did (the message names the process).
+    #[error("{0}")]
+    Distributed(String),
 }

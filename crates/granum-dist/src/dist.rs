@@ -33,6 +33,18 @@ use granum_dem::{
     Simulation, SpeciesTable,
 };
 use std::collections::HashMap;
+use std::rc::Rc;
+
+impl From<DistError> for DemError {
+    /// This rank's own failure as it is; another's, or the transport's, as
+    /// [`DemError::Distributed`] naming the rank.
+    fn from(e: DistError) -> DemError {
+        match e {
+            DistError::Dem { source, .. } => source,
+            other => DemError::Distributed(other.to_string()),
+        }
+    }
+}
 
 /// Why a distributed run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -71,8 +83,8 @@ pub struct DistCounts {
 }
 
 /// One rank's share of a cell.
-pub struct DistSim<C: Comm> {
-    comm: C,
+pub struct DistSim {
+    comm: Rc<dyn Comm>,
     slabs: Slabs,
     depth: f64,
     local: Simulation,
@@ -90,14 +102,14 @@ pub struct DistSim<C: Comm> {
 /// Bytes of one ghost's refresh: position, velocity, angular velocity.
 const REFRESH_BYTES: usize = 72;
 
-impl<C: Comm> DistSim<C> {
+impl DistSim {
     /// Splits `state` (the whole cell, the same on every rank) into slabs
     /// along `axis` balanced by particle count, and keeps this rank's.
     /// `cfg` is the one-process configuration (its spatial sort is turned
     /// off: this rank's particles must stay ahead of its ghosts, and are
     /// sorted here instead).
     pub fn new(
-        comm: C,
+        comm: Rc<dyn Comm>,
         mut cfg: SimConfig,
         state: SimState,
         species: SpeciesTable,
@@ -168,6 +180,11 @@ impl<C: Comm> DistSim<C> {
         // another's slab, in id order (as that rank took them above)
         d.send = d.near_other_slabs();
         Ok(d)
+    }
+
+    /// The transport.
+    pub fn comm(&self) -> &Rc<dyn Comm> {
+        &self.comm
     }
 
     /// This rank's number and the number of ranks.
@@ -437,7 +454,9 @@ impl<C: Comm> DistSim<C> {
                 parts[d].contact(c);
             }
         }
-        let back = self.comm.all_to_all(parts.into_iter().map(|w| w.0).collect())?;
+        let back = self
+            .comm
+            .all_to_all(parts.into_iter().map(|w| w.0).collect())?;
         let mut owned = Particles::new();
         let mut walls: Vec<(u32, u32, History)> = Vec::new();
         let mut pairs: Vec<(u32, u32, History)> = Vec::new();
@@ -479,7 +498,9 @@ impl<C: Comm> DistSim<C> {
             out[r].u32(n_out[r]);
             out[r].0.extend_from_slice(&body[r].0);
         }
-        let back = self.comm.all_to_all(out.into_iter().map(|w| w.0).collect())?;
+        let back = self
+            .comm
+            .all_to_all(out.into_iter().map(|w| w.0).collect())?;
         let mut ghosts = Particles::new();
         let mut src = Vec::new();
         for (s, b) in back.iter().enumerate() {
@@ -576,8 +597,7 @@ impl<C: Comm> DistSim<C> {
     pub fn global_state(&self) -> Result<SimState, DistError> {
         let st = self.local.state();
         let p = &st.particles;
-        let mine: std::collections::HashSet<u32> =
-            p.id[..self.n_owned].iter().copied().collect();
+        let mine: std::collections::HashSet<u32> = p.id[..self.n_owned].iter().copied().collect();
         let mut w = Writer::new();
         w.u32(self.n_owned as u32);
         for k in 0..self.n_owned {

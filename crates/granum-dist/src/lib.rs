@@ -19,6 +19,7 @@
 #![warn(missing_docs)]
 #![allow(clippy::result_large_err)]
 
+pub mod cell;
 pub mod comm;
 pub mod dist;
 pub mod local;
@@ -27,6 +28,7 @@ pub mod mpi_comm;
 pub mod slabs;
 pub mod wire;
 
+pub use cell::DistCell;
 pub use comm::{Comm, CommError};
 pub use dist::{DistCounts, DistError, DistSim};
 pub use local::LocalComm;

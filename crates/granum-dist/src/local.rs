@@ -33,7 +33,10 @@ impl LocalComm {
             .map(|(rank, (to, from))| LocalComm {
                 rank,
                 to,
-                from: from.into_iter().map(|r| r.expect("every channel made")).collect(),
+                from: from
+                    .into_iter()
+                    .map(|r| r.expect("every channel made"))
+                    .collect(),
             })
             .collect()
     }

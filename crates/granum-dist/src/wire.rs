@@ -132,9 +132,14 @@ impl<'a> Reader<'a> {
         p.mass.push(self.f64());
         p.inv_mass.push(self.f64());
         p.inv_inertia.push(self.f64());
-        p.species
-            .push(u16::from_le_bytes(self.take(2).try_into().expect("2 bytes")));
-        p.kind.push(if self.u8() == 0 { Kind::Free } else { Kind::Fixed });
+        p.species.push(u16::from_le_bytes(
+            self.take(2).try_into().expect("2 bytes"),
+        ));
+        p.kind.push(if self.u8() == 0 {
+            Kind::Free
+        } else {
+            Kind::Fixed
+        });
     }
     /// A keyed contact.
     pub fn contact(&mut self) -> (u32, u32, History) {

@@ -10,7 +10,7 @@
 //! process; every configuration continues from that state.
 
 use granum_dem::*;
-use granum_dist::{DistSim, LocalComm};
+use granum_dist::{DistCell, DistSim, LocalComm};
 
 const N_SIDE: usize = 10;
 const SPACING: f64 = 1.12;
@@ -138,7 +138,8 @@ fn ranks_and_threads_give_the_one_process_bits() {
     for (ranks, threads) in [(1, 1), (2, 1), (3, 1), (4, 1), (2, 2), (3, 2)] {
         let out = LocalComm::run(ranks, |c| {
             let (cfg, _, species, walls) = setup(threads);
-            let mut d = DistSim::new(c, cfg, start.clone(), species, walls, 1).unwrap();
+            let mut d =
+                DistSim::new(std::rc::Rc::new(c), cfg, start.clone(), species, walls, 1).unwrap();
             let before = d.imbalance().unwrap();
             // in two calls, as a driver that samples between runs does
             d.run(STEPS / 2).unwrap();
@@ -173,7 +174,8 @@ fn a_failing_rank_stops_every_rank_with_its_name() {
         // an overlap limit the packing exceeds somewhere: some rank fails
         // first, the others must stop too rather than wait for it
         cfg.max_overlap_fraction = 1e-4;
-        let mut d = DistSim::new(c, cfg, start.clone(), species, walls, 1).unwrap();
+        let mut d =
+            DistSim::new(std::rc::Rc::new(c), cfg, start.clone(), species, walls, 1).unwrap();
         d.run(50).map_err(|e| e.to_string())
     });
     let msgs: Vec<String> = out.into_iter().map(|r| r.unwrap_err()).collect();
@@ -192,4 +194,76 @@ fn a_failing_rank_stops_every_rank_with_its_name() {
     };
     let first = failing(&msgs[0]);
     assert!(msgs.iter().all(|m| failing(m) == first), "{msgs:?}");
+}
+
+/// A contact's ids and every bit of its fields.
+fn contact_bits(p: &Particles, c: &ContactView) -> (u32, i64, Vec<u64>) {
+    let other = match c.partner {
+        ContactPartner::Particle(i) => p.id[i] as i64,
+        ContactPartner::Wall(w) => -(w as i64) - 1,
+    };
+    let mut b = Vec::new();
+    for v in [
+        c.force_on_p,
+        c.couple_on_p,
+        c.torque_on_p,
+        c.torque_on_i,
+        c.normal,
+        c.branch,
+        c.contact_point,
+        c.history.sliding,
+        c.history.rolling,
+        c.history.torsion,
+    ] {
+        b.extend([v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]);
+    }
+    b.push(c.delta.to_bits());
+    (p.id[c.p], other, b)
+}
+
+fn diag_bits(d: &Diagnostics) -> Vec<u64> {
+    vec![
+        d.e_kin_trans.to_bits(),
+        d.e_kin_rot.to_bits(),
+        d.e_el_normal.to_bits(),
+        d.e_el_sliding.to_bits(),
+        d.e_el_rolling.to_bits(),
+        d.e_el_torsion.to_bits(),
+        d.contacts as u64,
+        d.max_overlap.to_bits(),
+        d.max_overlap_ratio.to_bits(),
+    ]
+}
+
+#[test]
+fn the_gathered_cell_reads_as_one_process() {
+    let start = settled();
+    let (cfg, _, species, walls) = setup(1);
+    let mut one = Simulation::from_state(cfg, start.clone(), species, walls).unwrap();
+    one.run(300).unwrap();
+    let mut want = Vec::new();
+    one.for_each_contact(|c| want.push(contact_bits(one.particles(), &c)));
+    let want_diag = diag_bits(&one.diagnostics());
+    let want_state = bits(&one.state());
+    assert!(want.len() > 3000, "contacts are active: {}", want.len());
+    let out = LocalComm::run(3, |c| {
+        let (cfg, _, species, walls) = setup(2);
+        let mut d =
+            DistCell::from_state(std::rc::Rc::new(c), cfg, start.clone(), species, walls).unwrap();
+        d.run(300).unwrap();
+        let mut got = Vec::new();
+        d.for_each_contact(|c| got.push(contact_bits(d.particles(), &c)));
+        (
+            got,
+            diag_bits(&d.diagnostics()),
+            bits(&d.state()),
+            d.step_count(),
+        )
+    });
+    for (r, (got, diag, state, step)) in out.into_iter().enumerate() {
+        assert_eq!(step, one.step_count());
+        assert!(got == want, "rank {r}: the contacts differ");
+        assert_eq!(diag, want_diag, "rank {r}: the diagnostics differ");
+        assert!(state == want_state, "rank {r}: the state differs");
+    }
 }

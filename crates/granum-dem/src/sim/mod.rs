@@ -88,14 +88,15 @@ impl Simulation {
         Self::build(cfg, particles, species, walls, None)
     }
 
-    /// [`Self::new`], with the thread pool `reuse` where given.
-    fn build(
-        cfg: SimConfig,
-        particles: Particles,
-        species: SpeciesTable,
-        walls: Vec<FlatWall>,
-        reuse: Option<Arc<rayon::ThreadPool>>,
-    ) -> Result<Self, DemError> {
+    /// The set-up checks of [`Self::new`] (parameters, particles, walls,
+    /// the time step) without building anything; returns the collision-time
+    /// limits.
+    pub fn validate(
+        cfg: &SimConfig,
+        particles: &Particles,
+        species: &SpeciesTable,
+        walls: &[FlatWall],
+    ) -> Result<StepLimit, DemError> {
         species.validate().map_err(DemError::InvalidSetup)?;
         if !(cfg.dt.is_finite() && cfg.dt > 0.0) {
             return Err(DemError::InvalidSetup(format!(
@@ -131,7 +132,7 @@ impl Simulation {
                 )));
             }
         }
-        for w in &walls {
+        for w in walls {
             if w.species as usize >= species.len() {
                 return Err(DemError::InvalidSetup(format!(
                     "wall has species {} but only {} species are defined",
@@ -140,7 +141,7 @@ impl Simulation {
                 )));
             }
         }
-        let step_limit = timestep::step_limit(&particles, &species, &walls);
+        let step_limit = timestep::step_limit(particles, species, walls);
         if let Some(lim) = &step_limit.shortest {
             if cfg.dt > lim.tc / 5.0 && !cfg.allow_unstable_dt {
                 return Err(DemError::UnstableTimeStep {
@@ -151,6 +152,18 @@ impl Simulation {
                 });
             }
         }
+        Ok(step_limit)
+    }
+
+    /// [`Self::new`], with the thread pool `reuse` where given.
+    fn build(
+        cfg: SimConfig,
+        particles: Particles,
+        species: SpeciesTable,
+        walls: Vec<FlatWall>,
+        reuse: Option<Arc<rayon::ThreadPool>>,
+    ) -> Result<Self, DemError> {
+        let step_limit = Self::validate(&cfg, &particles, &species, &walls)?;
         let pool = if let Some(pool) = reuse {
             Some(pool)
         } else if cfg.threads > 1 {

@@ -105,6 +105,11 @@ impl Simulation {
         self.step_end(keep_couples)
     }
 
+    /// Whether the forces of the current state have been evaluated.
+    pub fn forces_ready(&self) -> bool {
+        self.forces_ready
+    }
+
     /// The skin of the Verlet list.
     pub fn list_skin(&self) -> f64 {
         self.nlist.skin

@@ -1,0 +1,325 @@
+//! The whole cell as one process would see it, from a [`DistSim`]: after
+//! every [`DistCell::run`] each rank receives every particle (in id order)
+//! and every active contact (pairs by the ids of P and I, then wall
+//! contacts by particle id and wall, as [`Simulation::for_each_contact`]
+//! visits them), so that whatever reads the cell between runs (stage tests,
+//! time series, coarse-graining samples, checkpoints) reads the same bits
+//! on every rank as in one process, and needs no collective of its own.
+//!
+//! The price is one gather of the cell per run call and a copy of the
+//! whole cell on every rank: fine for the cells of the study (2·10⁴
+//! particles, a gather per 101 steps); cells of 10⁶ particles need
+//! rank-local sampling instead (not done yet).
+
+use crate::comm::Comm;
+use crate::dist::{DistError, DistSim};
+use crate::wire::{Reader, Writer};
+use granum_dem::diagnostics::contact_terms;
+use granum_dem::{
+    ContactPartner, ContactView, DemError, Diagnostics, FlatWall, Particles, SimConfig, SimState,
+    SpeciesTable, StepLimit, Timings,
+};
+use std::rc::Rc;
+
+/// A cell run over several ranks, read as a whole.
+pub struct DistCell {
+    sim: DistSim,
+    cfg: SimConfig,
+    species: SpeciesTable,
+    walls: Vec<FlatWall>,
+    step_limit: StepLimit,
+    /// Every particle, in id order.
+    particles: Particles,
+    /// Every active contact, indices into `particles`, in the order of
+    /// [`granum_dem::Simulation::for_each_contact`].
+    contacts: Vec<ContactView>,
+    time: f64,
+    step: u64,
+}
+
+impl DistCell {
+    /// A new cell from its particles (as [`granum_dem::Simulation::new`]),
+    /// split over the ranks of `comm` along y.
+    pub fn new(
+        comm: Rc<dyn Comm>,
+        cfg: SimConfig,
+        particles: Particles,
+        species: SpeciesTable,
+        walls: Vec<FlatWall>,
+    ) -> Result<Self, DemError> {
+        let state = SimState {
+            time: 0.0,
+            step: 0,
+            particles,
+            forces_ready: false,
+            pair_history: Vec::new(),
+            wall_history: Vec::new(),
+        };
+        Self::from_state(comm, cfg, state, species, walls)
+    }
+
+    /// A cell from a saved state (as [`granum_dem::Simulation::from_state`]).
+    pub fn from_state(
+        comm: Rc<dyn Comm>,
+        cfg: SimConfig,
+        state: SimState,
+        species: SpeciesTable,
+        walls: Vec<FlatWall>,
+    ) -> Result<Self, DemError> {
+        // the set-up checks of one process, on the whole cell, the same on
+        // every rank (so that all fail alike, before any collective)
+        let limit = granum_dem::Simulation::validate(&cfg, &state.particles, &species, &walls)?;
+        let (time, step) = (state.time, state.step);
+        let sim = DistSim::new(comm, cfg.clone(), state, species.clone(), walls.clone(), 1)?;
+        let mut c = DistCell {
+            sim,
+            cfg,
+            species,
+            walls,
+            step_limit: limit,
+            particles: Particles::new(),
+            contacts: Vec::new(),
+            time,
+            step,
+        };
+        c.gather()?;
+        Ok(c)
+    }
+
+    /// Advances `n` steps (collective), then gathers the cell.
+    pub fn run(&mut self, n: u64) -> Result<(), DemError> {
+        self.sim.run(n)?;
+        self.gather()?;
+        Ok(())
+    }
+
+    /// Whether `flag` is true on any rank (collective).
+    pub fn any(&self, flag: bool) -> Result<bool, DemError> {
+        let all = self
+            .sim
+            .comm()
+            .all_gather(&[flag as u8])
+            .map_err(DistError::from)?;
+        Ok(all.iter().any(|b| b[0] != 0))
+    }
+
+    /// The distributed simulation underneath.
+    pub fn dist(&self) -> &DistSim {
+        &self.sim
+    }
+
+    /// Every particle, in id order.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+    /// Indices of the particles in id order (they are stored so).
+    pub fn order_by_id(&self) -> Vec<u32> {
+        (0..self.particles.len() as u32).collect()
+    }
+    /// Simulated time.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Steps done.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+    /// The time step.
+    pub fn dt(&self) -> f64 {
+        self.cfg.dt
+    }
+    /// The one-process configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+    /// The species.
+    pub fn species(&self) -> &SpeciesTable {
+        &self.species
+    }
+    /// The walls.
+    pub fn walls(&self) -> &[FlatWall] {
+        &self.walls
+    }
+    /// Collision-time limits of the whole cell.
+    pub fn step_limit(&self) -> &StepLimit {
+        &self.step_limit
+    }
+    /// This rank's list builds (every rank builds at the same steps).
+    pub fn neighbor_builds(&self) -> u64 {
+        self.sim.local().neighbor_builds()
+    }
+    /// This rank's phase timings.
+    pub fn timings(&self) -> Timings {
+        self.sim.local().timings()
+    }
+
+    /// Calls `f` for every active contact, in the order of one process.
+    pub fn for_each_contact(&self, mut f: impl FnMut(ContactView)) {
+        for c in &self.contacts {
+            f(*c);
+        }
+    }
+
+    /// `f` of every active contact, in the order of one process.
+    pub fn map_contacts<T>(&self, f: impl Fn(ContactView) -> T) -> Vec<T> {
+        self.contacts.iter().map(|&c| f(c)).collect()
+    }
+
+    /// Energies and contact statistics, the bits of one process.
+    pub fn diagnostics(&self) -> Diagnostics {
+        let p = &self.particles;
+        let terms = self
+            .contacts
+            .iter()
+            .map(|c| contact_terms(c, p, &self.species, &self.walls))
+            .collect();
+        Diagnostics::assemble(self.time, self.step, p, 0..p.len(), terms)
+    }
+
+    /// The whole state, as [`granum_dem::Simulation::state`] gives it.
+    pub fn state(&self) -> SimState {
+        let p = &self.particles;
+        let mut pair_history = Vec::new();
+        let mut wall_history = Vec::new();
+        for c in &self.contacts {
+            match c.partner {
+                ContactPartner::Particle(i) => pair_history.push((p.id[c.p], p.id[i], c.history)),
+                ContactPartner::Wall(w) => wall_history.push((p.id[c.p], w as u32, c.history)),
+            }
+        }
+        SimState {
+            time: self.time,
+            step: self.step,
+            particles: self.particles.clone(),
+            forces_ready: self.sim.local().forces_ready(),
+            pair_history,
+            wall_history,
+        }
+    }
+
+    /// Every rank sends its particles and the contacts it owns (pairs whose
+    /// P is its, wall contacts of its particles); every rank assembles them
+    /// in one process's order (collective).
+    fn gather(&mut self) -> Result<(), DistError> {
+        let local = self.sim.local();
+        let n_owned = self.sim.counts().owned;
+        let p = local.particles();
+        let mut w = Writer::new();
+        w.f64(local.time());
+        w.u64(local.step_count());
+        w.u32(n_owned as u32);
+        for k in 0..n_owned {
+            w.particle(p, k);
+        }
+        let mut n = 0u32;
+        let mut body = Writer::new();
+        local.for_each_contact(|c| {
+            if c.p < n_owned {
+                n += 1;
+                put_contact(&mut body, &c, p);
+            }
+        });
+        w.u32(n);
+        w.0.extend_from_slice(&body.0);
+        let all = self.sim.comm().all_gather(&w.0)?;
+        let mut parts = Particles::new();
+        // contacts keyed by ids for now: (is wall, P id, I id or wall)
+        let mut keyed: Vec<((bool, u32, u32), Rec)> = Vec::new();
+        for b in &all {
+            let mut r = Reader::new(b);
+            self.time = r.f64();
+            self.step = r.u64();
+            for _ in 0..r.u32() {
+                r.particle(&mut parts);
+            }
+            for _ in 0..r.u32() {
+                let rec = get_contact(&mut r);
+                keyed.push(((rec.wall, rec.p, rec.other), rec));
+            }
+        }
+        let mut order: Vec<usize> = (0..parts.len()).collect();
+        order.sort_by_key(|&k| parts.id[k]);
+        parts.permute(&order);
+        keyed.sort_by_key(|c| c.0);
+        let index = |id: u32| -> usize {
+            parts
+                .id
+                .binary_search(&id)
+                .expect("every contact's particle is some rank's")
+        };
+        self.contacts = keyed
+            .into_iter()
+            .map(|(_, r)| ContactView {
+                p: index(r.p),
+                partner: if r.wall {
+                    ContactPartner::Wall(r.other as usize)
+                } else {
+                    ContactPartner::Particle(index(r.other))
+                },
+                ..r.view
+            })
+            .collect();
+        self.particles = parts;
+        Ok(())
+    }
+}
+
+/// A contact on the wire: ids instead of indices.
+struct Rec {
+    wall: bool,
+    p: u32,
+    other: u32,
+    view: ContactView,
+}
+
+fn put_contact(w: &mut Writer, c: &ContactView, p: &Particles) {
+    match c.partner {
+        ContactPartner::Particle(i) => {
+            w.u8(0);
+            w.u32(p.id[c.p]);
+            w.u32(p.id[i]);
+        }
+        ContactPartner::Wall(k) => {
+            w.u8(1);
+            w.u32(p.id[c.p]);
+            w.u32(k as u32);
+        }
+    }
+    for v in [
+        c.force_on_p,
+        c.couple_on_p,
+        c.torque_on_p,
+        c.torque_on_i,
+        c.normal,
+        c.branch,
+        c.contact_point,
+    ] {
+        w.vec3(v);
+    }
+    w.f64(c.delta);
+    w.history(&c.history);
+}
+
+fn get_contact(r: &mut Reader) -> Rec {
+    let wall = r.u8() == 1;
+    let (p, other) = (r.u32(), r.u32());
+    let view = ContactView {
+        p: 0,
+        partner: ContactPartner::Wall(0),
+        force_on_p: r.vec3(),
+        couple_on_p: r.vec3(),
+        torque_on_p: r.vec3(),
+        torque_on_i: r.vec3(),
+        normal: r.vec3(),
+        branch: r.vec3(),
+        contact_point: r.vec3(),
+        delta: r.f64(),
+        history: r.history(),
+    };
+    Rec {
+        wall,
+        p,
+        other,
+        view,
+    }
+}
