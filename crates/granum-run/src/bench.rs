@@ -188,7 +188,9 @@ pub fn state_speed(
         }
         .into());
     }
-    let sim = run.sim;
+    let crate::engine::Engine::One(sim) = run.sim else {
+        unreachable!("restored in this process")
+    };
     let mut cfg = sim.config().clone();
     kernel.apply(&mut cfg);
     if let Some(s) = skin {

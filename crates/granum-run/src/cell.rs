@@ -15,11 +15,11 @@
 //! `E[r³]` = (d/2)³, i.e. r_min = (d/2)·[4 / ((s² + 1)(s + 1))]^(1/3); the first
 //! particle gets r_max and a new radius is drawn after each success only.
 
+use crate::engine::{Engine, Ranks};
 use crate::rng::Xoshiro256pp;
 use glam::DVec3;
 use granum_dem::{
-    ContactParams, DemError, Domain, FlatWall, Kind, Particles, SimConfig, SimState, Simulation,
-    SpeciesTable,
+    ContactParams, DemError, Domain, FlatWall, Kind, Particles, SimConfig, SimState, SpeciesTable,
 };
 use std::collections::HashMap;
 
@@ -236,7 +236,9 @@ pub struct CellRun {
     /// The stage now running.
     pub stage: Stage,
     /// The engine.
-    pub sim: Simulation,
+    pub sim: Engine,
+    /// Where the engine's steps run (one process or several ranks).
+    pub ranks: Ranks,
     /// The run's random stream.
     pub rng: Xoshiro256pp,
     /// Flow particles removed at the end of the fill because they had settled
@@ -286,6 +288,11 @@ pub struct CellState {
 impl CellRun {
     /// Starts the wall stage: inserts the particles of the wall-making pour.
     pub fn start(spec: CellSpec) -> Result<Self, DemError> {
+        Self::start_on(spec, Ranks::One)
+    }
+
+    /// [`Self::start`] on `ranks` (every rank calls it alike).
+    pub fn start_on(spec: CellSpec, ranks: Ranks) -> Result<Self, DemError> {
         let mut rng = Xoshiro256pp::seed_from_u64(spec.seed);
         let mut p = Particles::new();
         let (r_min, r_max) = spec.radius_range();
@@ -306,7 +313,8 @@ impl CellRun {
             r_min,
             r_max,
         );
-        let sim = Simulation::new(
+        let sim = Engine::new(
+            &ranks,
             spec.sim_config(Stage::Walls),
             p,
             spec.species(),
@@ -316,6 +324,7 @@ impl CellRun {
             spec,
             stage: Stage::Walls,
             sim,
+            ranks,
             rng,
             removed_from_walls: 0,
             last_steps: 0,
@@ -327,7 +336,15 @@ impl CellRun {
 
     /// Restores a run from its state.
     pub fn restore(spec: CellSpec, state: CellState) -> Result<Self, DemError> {
-        let sim = Simulation::from_state(
+        Self::restore_on(spec, state, Ranks::One)
+    }
+
+    /// [`Self::restore`] on `ranks` (every rank calls it alike, with the
+    /// same state: a checkpoint holds the whole cell, whatever the number
+    /// of ranks that wrote it).
+    pub fn restore_on(spec: CellSpec, state: CellState, ranks: Ranks) -> Result<Self, DemError> {
+        let sim = Engine::from_state(
+            &ranks,
             spec.sim_config(state.stage),
             state.sim,
             spec.species(),
@@ -337,6 +354,7 @@ impl CellRun {
             spec,
             stage: state.stage,
             sim,
+            ranks,
             rng: Xoshiro256pp { s: state.rng },
             removed_from_walls: state.removed_from_walls,
             last_steps: 0,
@@ -490,7 +508,8 @@ impl CellRun {
         }
         let mut state = self.sim.state();
         self.removed_from_walls += remove_trapped(&mut state, hw);
-        self.sim = Simulation::from_state(
+        self.sim = Engine::from_state(
+            &self.ranks,
             self.spec.sim_config(self.stage),
             state,
             self.spec.species(),
@@ -547,7 +566,8 @@ impl CellRun {
                 let mut rng = self.rng;
                 insert(&mut p, &mut rng, spec, spec.n_flow, &region, r_min, r_max);
                 self.rng = rng;
-                self.sim = Simulation::new(
+                self.sim = Engine::new(
+                    &self.ranks,
                     spec.sim_config(Stage::Fill),
                     p,
                     spec.species(),
@@ -572,7 +592,8 @@ impl CellRun {
                         p.vel[k] = DVec3::new(0.0, s, 0.0);
                     }
                 }
-                self.sim = Simulation::from_state(
+                self.sim = Engine::from_state(
+                    &self.ranks,
                     spec.sim_config(Stage::Shear),
                     state,
                     spec.species(),

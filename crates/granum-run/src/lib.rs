@@ -36,6 +36,7 @@ pub mod cell;
 pub mod cgrun;
 pub mod checkpoint;
 pub mod convert;
+pub mod engine;
 pub mod export;
 pub mod fields_out;
 pub mod foreign;

@@ -6,8 +6,9 @@
 //! the force, couple and normal are reversed and the segment runs from the
 //! contact point to the free particle. Fixed–fixed pairs never occur.
 
+use crate::engine::CellView;
 use granum_cg::{CgContact, CgParticle, ContactKind};
-use granum_dem::{ContactPartner, Kind, Simulation};
+use granum_dem::{ContactPartner, Kind};
 
 /// Reusable buffers for one sample (no allocation once warmed up).
 ///
@@ -35,8 +36,8 @@ fn reorder<T: Copy>(v: &mut Vec<T>, keys: &mut [(u64, u32)], scratch: &mut Vec<T
 
 impl SampleBuffers {
     /// Fills the buffers from the simulation's current state.
-    pub fn fill(&mut self, sim: &Simulation) {
-        let p = sim.particles();
+    pub fn fill(&mut self, sim: &impl CellView) {
+        let p = sim.view_particles();
         self.particles.clear();
         self.contacts.clear();
         self.keys.clear();
@@ -56,7 +57,7 @@ impl SampleBuffers {
         self.keys.clear();
         let keys = &mut self.keys;
         let contacts = &mut self.contacts;
-        sim.for_each_contact(|c| {
+        sim.view_contacts(&mut |c| {
             let key = match c.partner {
                 ContactPartner::Particle(i) => ((p.id[c.p] as u64) << 32) | p.id[i] as u64,
                 ContactPartner::Wall(w) => {

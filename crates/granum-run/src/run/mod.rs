@@ -36,6 +36,7 @@ use self::resume::{
 };
 use crate::cell::{CellRun, Progress, Stage};
 use crate::checkpoint::state_digest;
+use crate::engine::Ranks;
 use crate::rundir::RunDir;
 use crate::timeseries::{self, TimeseriesRow};
 use granum_io::container;
@@ -95,6 +96,11 @@ pub struct RunOptions<'a> {
     /// Verlet skin instead of the cell's default (results do not depend on
     /// it; benchmarks compare speeds).
     pub skin: Option<f64>,
+    /// Where the steps run: one process, or the ranks of a group, each
+    /// calling [`run_cell`] with the same arguments (results do not depend
+    /// on it). Only rank 0 writes files and samples the coarse graining;
+    /// every rank reads the directory to resume.
+    pub ranks: Ranks,
 }
 
 impl Default for RunOptions<'_> {
@@ -111,6 +117,7 @@ impl Default for RunOptions<'_> {
             stage_steps: None,
             phases: None,
             skin: None,
+            ranks: Ranks::One,
         }
     }
 }
@@ -151,21 +158,26 @@ pub fn run_cell(
         spec.shear_skin = skin;
     }
     let dt = spec.dt;
+    let ranks = opts.ranks.clone();
+    // rank 0 writes; the others compute the same and keep it to themselves
+    let writes = ranks.writes();
 
     let (mut run, mut book) = if has_checkpoint(dir) {
-        let (run, book, warning) = load_checkpoint(dir, &spec, &resolved, sampler)?;
+        let (run, book, warning) = load_checkpoint(dir, &spec, &resolved, sampler, &ranks)?;
         if let (Some(w), Some(cb)) = (warning, opts.notice.as_mut()) {
             cb(&w);
         }
         (run, book)
     } else {
-        container::write_file_atomic(&scn_path, |w| w.write_all(resolved.as_bytes()))?;
         let header = timeseries::header();
-        container::write_file_atomic(&ts_path, |w| w.write_all(header.as_bytes()))?;
+        if writes {
+            container::write_file_atomic(&scn_path, |w| w.write_all(resolved.as_bytes()))?;
+            container::write_file_atomic(&ts_path, |w| w.write_all(header.as_bytes()))?;
+        }
         let run = match &opts.from {
-            None => CellRun::start(spec.clone())?,
+            None => CellRun::start_on(spec.clone(), ranks.clone())?,
             Some(f) => {
-                let (run, _) = decode_checkpoint(f, &spec, None, sampler)?;
+                let (run, _) = decode_checkpoint(f, &spec, None, sampler, &ranks)?;
                 if run.stage == Stage::Done {
                     return Err(RunError::FromFinished { path: f.clone() });
                 }
@@ -190,7 +202,7 @@ pub fn run_cell(
         (run, book)
     };
     // cut off rows written after the checkpoint
-    {
+    if writes {
         let f = OpenOptions::new()
             .write(true)
             .open(&ts_path)
@@ -202,7 +214,7 @@ pub fn run_cell(
     let sample_every = sampler.every_steps();
     let snap_every = steps_for(scenario.output.snapshot_every, dt);
     let snap_dir = rd.snapshots();
-    if snap_every != u64::MAX {
+    if snap_every != u64::MAX && writes {
         fs::create_dir_all(&snap_dir).map_err(io_err(&snap_dir))?;
         // frames written after the checkpoint are dropped from the index
         let mut series = SnapshotSeries::open(&snap_dir, run.stage.name())?;
@@ -286,7 +298,7 @@ pub fn run_cell(
                     particles: run.sim.particles().len(),
                 });
                 let t = Instant::now();
-                if finished != Stage::Shear {
+                if finished != Stage::Shear && writes {
                     let p = stage_file(dir, finished);
                     book.wall_seconds = wall_before + t_start.elapsed().as_secs_f64();
                     write_checkpoint(&p, &run, &book, &resolved, sampler)?;
@@ -296,46 +308,12 @@ pub fn run_cell(
                     ph.current(stage_now).n_checkpoints += u64::from(finished != Stage::Shear) + 1;
                 }
                 let t = Instant::now();
-                append_row(&ts_path, &run, &mut book)?;
+                if writes {
+                    append_row(&ts_path, &run, &mut book)?;
+                }
                 spent(&mut opts.phases, |e| &mut e.timeseries, t);
                 let t = Instant::now();
-                write_checkpoint_rotating(
-                    dir,
-                    &run,
-                    &mut book,
-                    &resolved,
-                    sampler,
-                    wall_before,
-                    t_start,
-                )?;
-                spent(&mut opts.phases, |e| &mut e.checkpoints, t);
-                checkpoints += 1;
-                if opts.until == Some(finished) {
-                    return Ok(RunOutcome::Interrupted);
-                }
-            }
-            Progress::Running => {
-                if now % ts_every == 0 {
-                    let t = Instant::now();
-                    append_row(&ts_path, &run, &mut book)?;
-                    spent(&mut opts.phases, |e| &mut e.timeseries, t);
-                }
-                if run.stage == Stage::Shear && sample_every != u64::MAX && now % sample_every == 0
-                {
-                    let t = Instant::now();
-                    sampler.sample(&run)?;
-                    spent(&mut opts.phases, |e| &mut e.cg, t);
-                    if let Some(ph) = opts.phases.as_deref_mut() {
-                        ph.current(stage_now).n_samples += 1;
-                    }
-                }
-                if now % snap_every == 0 {
-                    let t = Instant::now();
-                    write_snapshot(&snap_dir, &run, now / snap_every)?;
-                    spent(&mut opts.phases, |e| &mut e.snapshots, t);
-                }
-                if now % ck_every == 0 {
-                    let t = Instant::now();
+                if writes {
                     write_checkpoint_rotating(
                         dir,
                         &run,
@@ -345,6 +323,49 @@ pub fn run_cell(
                         wall_before,
                         t_start,
                     )?;
+                }
+                spent(&mut opts.phases, |e| &mut e.checkpoints, t);
+                checkpoints += 1;
+                if opts.until == Some(finished) {
+                    return Ok(RunOutcome::Interrupted);
+                }
+            }
+            Progress::Running => {
+                if now % ts_every == 0 && writes {
+                    let t = Instant::now();
+                    append_row(&ts_path, &run, &mut book)?;
+                    spent(&mut opts.phases, |e| &mut e.timeseries, t);
+                }
+                if run.stage == Stage::Shear
+                    && sample_every != u64::MAX
+                    && now % sample_every == 0
+                    && writes
+                {
+                    let t = Instant::now();
+                    sampler.sample(&run)?;
+                    spent(&mut opts.phases, |e| &mut e.cg, t);
+                    if let Some(ph) = opts.phases.as_deref_mut() {
+                        ph.current(stage_now).n_samples += 1;
+                    }
+                }
+                if now % snap_every == 0 && writes {
+                    let t = Instant::now();
+                    write_snapshot(&snap_dir, &run, now / snap_every)?;
+                    spent(&mut opts.phases, |e| &mut e.snapshots, t);
+                }
+                if now % ck_every == 0 {
+                    let t = Instant::now();
+                    if writes {
+                        write_checkpoint_rotating(
+                            dir,
+                            &run,
+                            &mut book,
+                            &resolved,
+                            sampler,
+                            wall_before,
+                            t_start,
+                        )?;
+                    }
                     spent(&mut opts.phases, |e| &mut e.checkpoints, t);
                     if let Some(ph) = opts.phases.as_deref_mut() {
                         ph.current(stage_now).n_checkpoints += 1;
@@ -387,21 +408,23 @@ pub fn run_cell(
                 chunk_steps = 0;
             }
         }
-        if run.stage != Stage::Done
-            && opts
-                .cancel
-                .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
-        {
+        let cancelled = opts
+            .cancel
+            .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed));
+        // a signal reaches the ranks at different times: they stop together
+        if run.stage != Stage::Done && ranks.any(cancelled)? {
             // stopped from outside: keep everything up to this step
-            write_checkpoint_rotating(
-                dir,
-                &run,
-                &mut book,
-                &resolved,
-                sampler,
-                wall_before,
-                t_start,
-            )?;
+            if writes {
+                write_checkpoint_rotating(
+                    dir,
+                    &run,
+                    &mut book,
+                    &resolved,
+                    sampler,
+                    wall_before,
+                    t_start,
+                )?;
+            }
             return Ok(RunOutcome::Interrupted);
         }
     }
@@ -427,12 +450,14 @@ pub fn run_cell(
         resumed: book.resumed,
         state_digest: format!("{:016x}", state_digest(&state)),
     };
-    let run_json = RunDir::new(dir).run_json();
-    let json = serde_json::to_string_pretty(&summary).map_err(|source| RunError::Json {
-        path: run_json.clone(),
-        source,
-    })?;
-    container::write_file_atomic(&run_json, |w| w.write_all(json.as_bytes()))?;
+    if writes {
+        let run_json = RunDir::new(dir).run_json();
+        let json = serde_json::to_string_pretty(&summary).map_err(|source| RunError::Json {
+            path: run_json.clone(),
+            source,
+        })?;
+        container::write_file_atomic(&run_json, |w| w.write_all(json.as_bytes()))?;
+    }
     Ok(RunOutcome::Finished(summary))
 }
 

@@ -14,6 +14,7 @@ use super::spec::cell_spec;
 use super::summary::StageRecord;
 use crate::cell::{CellRun, CellSpec};
 use crate::checkpoint::{decode_cell_state, encode_cell_state, StateError};
+use crate::engine::Ranks;
 use crate::rundir::RunDir;
 
 /// Container kind and version of checkpoints.
@@ -163,6 +164,7 @@ pub(super) fn decode_checkpoint(
     spec: &CellSpec,
     resolved: Option<&str>,
     sampler: &mut dyn ShearSampler,
+    ranks: &Ranks,
 ) -> Result<(CellRun, Bookkeeping), RunError> {
     let bytes = container::read(path, CHECKPOINT_KIND, &[CHECKPOINT_VERSION])?;
     let st = state_error(path);
@@ -184,7 +186,7 @@ pub(super) fn decode_checkpoint(
         .map_err(|e| st(StateError::Invalid(format!("stage log: {e}"))))?;
     sampler.load(&mut d).map_err(|e| st(e.into()))?;
     d.finish().map_err(|e| st(e.into()))?;
-    let run = CellRun::restore(spec.clone(), state)?;
+    let run = CellRun::restore_on(spec.clone(), state, ranks.clone())?;
     Ok((
         run,
         Bookkeeping {
@@ -205,6 +207,7 @@ pub(super) fn load_checkpoint(
     spec: &CellSpec,
     resolved: &str,
     sampler: &mut dyn ShearSampler,
+    ranks: &Ranks,
 ) -> Result<(CellRun, Bookkeeping, Option<String>), RunError> {
     let mut last_err = None;
     for f in CHECKPOINT_FILES {
@@ -212,7 +215,7 @@ pub(super) fn load_checkpoint(
         if !p.exists() {
             continue;
         }
-        match decode_checkpoint(&p, spec, Some(resolved), sampler) {
+        match decode_checkpoint(&p, spec, Some(resolved), sampler, ranks) {
             Ok((run, book)) => {
                 let warning = last_err.as_ref().map(|e| {
                     format!(
