@@ -24,6 +24,12 @@ pub trait Comm {
     /// rank calls it, the same number of times.
     fn all_to_all(&self, out: Vec<Vec<u8>>) -> Result<Vec<Vec<u8>>, CommError>;
 
+    /// Stops every rank of the group now, after a failure that would leave
+    /// the others waiting in a collective (MPI: `MPI_Abort`; in-process
+    /// ranks see the failed rank's channels close instead, so nothing
+    /// needs doing).
+    fn abort(&self, _code: i32) {}
+
     /// Sends the same bytes to every rank; returns every rank's, by rank.
     fn all_gather(&self, mine: &[u8]) -> Result<Vec<Vec<u8>>, CommError> {
         self.all_to_all(vec![mine.to_vec(); self.size()])

@@ -29,11 +29,6 @@ impl MpiComm {
         })
     }
 
-    /// Stops every rank of the job (after a failure that leaves the others
-    /// waiting in a collective).
-    pub fn abort(&self, code: i32) -> ! {
-        self.world.abort(code)
-    }
 }
 
 fn offsets(counts: &[Count]) -> Vec<Count> {
@@ -53,6 +48,9 @@ impl Comm for MpiComm {
     }
     fn size(&self) -> usize {
         self.world.size() as usize
+    }
+    fn abort(&self, code: i32) {
+        self.world.abort(code)
     }
     fn all_to_all(&self, out: Vec<Vec<u8>>) -> Result<Vec<Vec<u8>>, CommError> {
         let n = self.size();

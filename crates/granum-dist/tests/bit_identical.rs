@@ -93,7 +93,10 @@ fn settled() -> SimState {
 const STEPS: u64 = 1200;
 
 /// Every bit of a state, particles in id order.
-fn bits(s: &SimState) -> (Vec<(u32, [u64; 15])>, Vec<(u32, u32, [u64; 9])>) {
+/// Every particle's id and field bits; every spring's ids and bits.
+type Bits = (Vec<(u32, [u64; 15])>, Vec<(u32, u32, [u64; 9])>);
+
+fn bits(s: &SimState) -> Bits {
     let p = &s.particles;
     let mut parts: Vec<(u32, [u64; 15])> = (0..p.len())
         .map(|k| {

@@ -53,6 +53,9 @@ impl Ranks {
 }
 
 /// A cell's engine.
+// one per run: its size does not matter, and the one-process engine is
+// read in the hot loops without a pointer to follow
+#[allow(clippy::large_enum_variant)]
 pub enum Engine {
     /// One process.
     One(Simulation),

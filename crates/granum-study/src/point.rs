@@ -199,10 +199,9 @@ pub fn run_point(
     opts: RunOptions,
 ) -> Result<Option<Metrics>, PointError> {
     let settings = CgSettings::from_scenario(scenario);
-    let store = scenario
-        .output
-        .store_samples
-        .then(|| RunDir::new(dir).samples());
+    // on several ranks, rank 0 samples and writes; the others only step
+    let writes = opts.ranks.writes();
+    let store = (scenario.output.store_samples && writes).then(|| RunDir::new(dir).samples());
     fs::create_dir_all(dir).map_err(|source| RunError::Io {
         path: dir.to_path_buf(),
         source,
@@ -212,6 +211,9 @@ pub fn run_point(
         RunOutcome::Finished(s) => s,
         RunOutcome::Interrupted => return Ok(None),
     };
+    if !writes {
+        return Ok(None);
+    }
     let mut e = Encoder::new();
     encode_averager(&mut e, sampler.avg.state());
     container::write_atomic(

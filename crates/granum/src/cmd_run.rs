@@ -5,6 +5,7 @@ use crate::progress::Progress;
 use anyhow::{bail, Context, Result};
 use granum_io::scenario::preset_toml;
 use granum_run::cell::Stage;
+use granum_run::engine::Ranks;
 use granum_run::run::RunOptions;
 use granum_study::point::{RunTarget, ScenarioSource};
 
@@ -14,8 +15,21 @@ pub fn preset(a: PresetArgs) -> Result<()> {
     Ok(())
 }
 
-/// `granum run`.
+/// `granum run`: on this process, or on every rank of an MPI launch (the
+/// cell split over them; rank 0 reports and writes).
 pub fn run(a: RunArgs) -> Result<()> {
+    let ranks = crate::ranks::detect()?;
+    let result = run_on(a, ranks.clone());
+    if let (Err(e), Ranks::Many(c)) = (&result, &ranks) {
+        // the others may be waiting for this rank in a collective
+        eprintln!("granum: rank {} of {}: {e:#}", c.rank(), c.size());
+        c.abort(1);
+    }
+    result
+}
+
+fn run_on(a: RunArgs, ranks: Ranks) -> Result<()> {
+    let writes = ranks.writes();
     let source = match (a.scenario, a.preset) {
         (Some(f), _) => Some(ScenarioSource::File(f)),
         (None, Some(p)) => Some(ScenarioSource::Preset(p.cell())),
@@ -25,7 +39,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         (Some(dir), _) => RunTarget::resume(&dir)?,
         (None, Some(s)) => {
             let t = RunTarget::new(&s, a.out)?;
-            if t.continued {
+            if t.continued && writes {
                 eprintln!("continuing the run in {}", t.dir.display());
             }
             t
@@ -37,19 +51,30 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     let until = a.until.map(StopStage::stage);
     let dir = target.dir.clone();
+    let (rank, size) = ranks.rank();
     let mut prog = Progress::new(&target.scenario.name);
     let mut cb = |p: &granum_run::run::ProgressInfo| prog.show(p);
     let mut note = |m: &str| eprintln!("{m}");
+    if size > 1 && writes {
+        eprintln!(
+            "{size} ranks x {} thread(s): the cell is split into {size} slabs along y (each stage's, balanced by particle count)",
+            a.threads
+        );
+    }
     let opts = RunOptions {
         threads: a.threads,
-        progress: Some(&mut cb),
-        notice: Some(&mut note),
+        progress: writes.then_some(&mut cb as &mut dyn FnMut(&granum_run::run::ProgressInfo)),
+        notice: writes.then_some(&mut note as &mut dyn FnMut(&str)),
         until,
         from: a.from,
+        ranks,
         ..Default::default()
     };
     let metrics = granum_study::point::run_point(&dir, &target.scenario, opts)
         .with_context(|| format!("run in {}", dir.display()))?;
+    if rank > 0 {
+        return Ok(());
+    }
     prog.finish();
     if !granum_run::run::is_finished(&dir) {
         eprintln!(

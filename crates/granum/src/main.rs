@@ -9,6 +9,7 @@ mod cmd_convert;
 mod cmd_run;
 mod cmd_study;
 mod progress;
+mod ranks;
 
 use args::{Cli, Cmd};
 use clap::Parser;
