@@ -28,7 +28,6 @@ impl MpiComm {
             _universe: universe,
         })
     }
-
 }
 
 fn offsets(counts: &[Count]) -> Vec<Count> {

@@ -424,6 +424,34 @@ pub enum BenchCmd {
     /// and plain CSV, with frames/s and the largest difference to granum's own
     /// fields.
     Ingest(IngestBenchArgs),
+    /// One cell on the ranks of an MPI launch (or on this process): the
+    /// shear state of a run's stage file or the reference case stepped by
+    /// the engine, with the decomposition's counts (particles, ghosts and
+    /// bytes per rank) and the state digest, which must not depend on the
+    /// number of ranks or threads. `bench/ranks-vs-threads.sh` alternates
+    /// ranks and threads on the same state.
+    Ranks(RanksBenchArgs),
+}
+
+/// `granum bench ranks`.
+#[derive(Args)]
+pub struct RanksBenchArgs {
+    /// LAMMPS write_data file of the reference case.
+    #[arg(long, required_unless_present = "from", conflicts_with = "from")]
+    pub lammps_data: Option<PathBuf>,
+    /// A run's saved state (stage_fill.bin: the shear stage of a settled bed).
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    /// Timed steps.
+    #[arg(long, default_value_t = 2020)]
+    pub steps: u64,
+    /// Steps per engine call (a run calls it per 101 steps, at the stage
+    /// tests; each call gathers the cell on every rank).
+    #[arg(long, default_value_t = 101, value_parser = clap::value_parser!(u64).range(1..))]
+    pub chunk: u64,
+    /// Threads per rank.
+    #[arg(long, default_value_t = 1, value_parser = at_least_one)]
+    pub threads: usize,
 }
 
 /// `granum bench engine`.

@@ -13,6 +13,7 @@ pub fn bench(cmd: BenchCmd) -> Result<()> {
         BenchCmd::Point(a) => crate::cmd_bench_point::bench_point(a),
         BenchCmd::Cell(a) => cell(a),
         BenchCmd::Ingest(a) => ingest(a),
+        BenchCmd::Ranks(a) => crate::cmd_bench_ranks::bench_ranks(a),
     }
 }
 

@@ -4,6 +4,7 @@
 mod args;
 mod cmd_bench;
 mod cmd_bench_point;
+mod cmd_bench_ranks;
 mod cmd_cg;
 mod cmd_convert;
 mod cmd_run;

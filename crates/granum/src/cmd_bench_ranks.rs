@@ -1,0 +1,91 @@
+//! `granum bench ranks`: one cell stepped on the ranks of an MPI launch (or
+//! on this process), timed, with the decomposition's counts and the digest.
+
+use crate::args::RanksBenchArgs;
+use anyhow::{Context, Result};
+use granum_io::lammps::LammpsData;
+use granum_run::checkpoint::state_digest;
+use granum_run::engine::{Engine, Ranks};
+use granum_run::reference::{reference_simulation, BenchModel, KernelChoice};
+use std::time::Instant;
+
+/// `granum bench ranks`.
+pub fn bench_ranks(a: RanksBenchArgs) -> Result<()> {
+    let ranks = crate::ranks::detect()?;
+    let result = measure(&a, &ranks);
+    if let (Err(e), Ranks::Many(c)) = (&result, &ranks) {
+        eprintln!("granum: rank {} of {}: {e:#}", c.rank(), c.size());
+        c.abort(1);
+    }
+    result
+}
+
+fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
+    // the state as one process would step it, on every rank alike
+    let (what, one) = match (&a.from, &a.lammps_data) {
+        (Some(f), _) => {
+            let (_, run) = granum_run::run::read_state(f, a.threads)
+                .with_context(|| format!("reading {}", f.display()))?;
+            let Engine::One(sim) = run.sim else {
+                unreachable!("read on one process")
+            };
+            (f.display().to_string(), sim)
+        }
+        (None, Some(d)) => {
+            let data = LammpsData::read(d).with_context(|| format!("reading {}", d.display()))?;
+            let sim = reference_simulation(
+                &data,
+                BenchModel::Full,
+                a.threads,
+                true,
+                KernelChoice::Avx512,
+            )?;
+            (d.display().to_string(), sim)
+        }
+        (None, None) => unreachable!("clap requires one"),
+    };
+    let (cfg, state, species, walls) = (
+        one.config().clone(),
+        one.state(),
+        one.species().clone(),
+        one.walls().to_vec(),
+    );
+    drop(one);
+    let n = state.particles.len();
+    let (rank, size) = ranks.rank();
+    let mut engine = Engine::from_state(ranks, cfg, state, species, walls)?;
+    let t0 = Instant::now();
+    let mut left = a.steps;
+    while left > 0 {
+        let k = left.min(a.chunk);
+        engine.run(k)?;
+        left -= k;
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    let digest = state_digest(&engine.state());
+    let counts = match &engine {
+        Engine::Many(c) => Some((c.dist().all_counts()?, c.dist().migrations())),
+        Engine::One(_) => None,
+    };
+    if rank > 0 {
+        return Ok(());
+    }
+    println!(
+        "{size} rank(s) x {} thread(s): {n} particles, {} steps in {secs:.2} s: {:.3e} particle-steps/s; digest {digest:016x}; {what}",
+        a.threads,
+        a.steps,
+        (n as f64) * (a.steps as f64) / secs
+    );
+    if let Some((c, migrations)) = counts {
+        let owned: Vec<usize> = c.iter().map(|c| c.owned).collect();
+        let mean = n as f64 / size as f64;
+        let max = owned.iter().copied().max().unwrap_or(0) as f64;
+        println!(
+            "  owned per rank {owned:?} (imbalance {:.3}), ghosts {:?}, refresh bytes per step {:?}, {migrations} migrations",
+            max / mean,
+            c.iter().map(|c| c.ghosts).collect::<Vec<_>>(),
+            c.iter().map(|c| c.refresh_bytes).collect::<Vec<_>>(),
+        );
+    }
+    Ok(())
+}
