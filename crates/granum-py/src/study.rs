@@ -72,11 +72,12 @@ fn run_one(dir: &Path, preset: Preset, threads: usize, hook: &Hook) -> Result<()
     let mut note = |m: &str| hook.note(m);
     let m = job
         .run(
-            &lock,
+            Some(&lock),
             threads,
             Some(&mut cb),
             Some(&mut note),
             Some(hook.cancel()),
+            granum_run::engine::Ranks::One,
         )
         .map_err(|e| e.to_string())?;
     if let Some(m) = m {

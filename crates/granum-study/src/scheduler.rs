@@ -495,6 +495,11 @@ pub struct Slurm {
     pub time_limit: String,
     /// `--cpus-per-task`.
     pub cpus_per_task: u32,
+    /// `--ntasks`: MPI ranks per point (1: the point runs as one process;
+    /// more: its cell is split over that many ranks, started by `srun`).
+    pub ranks: u32,
+    /// `srun --mpi=` plugin for more than one rank (`pmix` for Open MPI).
+    pub srun_mpi: String,
     /// `--mem`, e.g. `4G`.
     pub mem: String,
     /// `--account`, if any.
@@ -550,6 +555,10 @@ impl Slurm {
     fn validate(&self) -> Result<(), SchedulerError> {
         check_token("time limit", &self.time_limit)?;
         check_token("mem", &self.mem)?;
+        if self.ranks == 0 {
+            return Err(SchedulerError::Option("ranks must be at least 1".into()));
+        }
+        check_token("srun mpi plugin", &self.srun_mpi)?;
         if self.cpus_per_task == 0 {
             return Err(SchedulerError::Option(
                 "cpus_per_task must be at least 1".into(),
@@ -584,6 +593,7 @@ impl Slurm {
         s += &format!("#SBATCH --array=0-{}\n", n_tasks - 1);
         s += &self.request_lines(
             &self.time_limit,
+            self.ranks,
             self.cpus_per_task,
             &self.mem,
             log_dir,
@@ -605,8 +615,17 @@ impl Slurm {
             "echo \"=== slurm task $TASK (job ${{SLURM_ARRAY_JOB_ID:-?}}, restart ${{SLURM_RESTART_COUNT:-0}}) on ${{HOSTNAME:-?}} at unix time $START ===\" >> \"$POINT_DIR/{POINT_LOG}\"\n"
         );
         s += "RC=0\n";
+        // more than one rank: srun starts them, one MPI process each
+        let launch = if self.ranks > 1 {
+            format!(
+                "srun --mpi={} --ntasks={} --cpus-per-task={} --kill-on-bad-exit=1 ",
+                self.srun_mpi, self.ranks, self.cpus_per_task
+            )
+        } else {
+            String::new()
+        };
         s += &format!(
-            "{} >> \"$POINT_DIR/{POINT_LOG}\" 2>&1 || RC=$?\n",
+            "{launch}{} >> \"$POINT_DIR/{POINT_LOG}\" 2>&1 || RC=$?\n",
             command.shell_words("\"$POINT_DIR\"")
         );
         s += &format!(
@@ -625,13 +644,14 @@ impl Slurm {
     fn request_lines(
         &self,
         time: &str,
+        tasks: u32,
         cpus: u32,
         mem: &str,
         log_dir: &str,
         pattern: &str,
     ) -> String {
         let mut s = format!("#SBATCH --time={time}\n");
-        s += "#SBATCH --ntasks=1\n";
+        s += &format!("#SBATCH --ntasks={tasks}\n");
         s += &format!("#SBATCH --cpus-per-task={cpus}\n");
         s += &format!("#SBATCH --mem={mem}\n");
         if let Some(p) = &self.partition {
@@ -658,7 +678,7 @@ impl Slurm {
         let log_dir = path_text(log_dir)?;
         let mut s = String::from("#!/bin/bash\n");
         s += "#SBATCH --job-name=granum-collect\n";
-        s += &self.request_lines(COLLECT_TIME, 1, COLLECT_MEM, log_dir, "collect_%j.out");
+        s += &self.request_lines(COLLECT_TIME, 1, 1, COLLECT_MEM, log_dir, "collect_%j.out");
         s += "#\n# Written by granum: builds the table, fit and report once the array has ended\n";
         s += "# (submitted with --dependency=afterany on the array).\n";
         s += "set -euo pipefail\n";

@@ -292,7 +292,11 @@ pub fn study_status(
         };
         let sub = record.latest_task(&name);
         if let Some((s, k)) = sub {
-            p.slurm_task = Some(format!("{}_{k}", s.array_job));
+            p.slurm_task = Some(if s.ranks > 1 {
+                format!("{}_{k} ({} ranks)", s.array_job, s.ranks)
+            } else {
+                format!("{}_{k}", s.array_job)
+            });
         }
         if is_done(&dir) {
             p.state = State::Done;

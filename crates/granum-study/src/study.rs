@@ -167,21 +167,26 @@ impl PointJob {
     /// (from [`PointJob::lock`]), with progress and notices for the user and
     /// a stop flag (`RunOptions::cancel`); its metrics, None when the run
     /// stopped early.
+    /// On several `ranks` (every rank calls it alike), rank 0 holds the
+    /// lock and the others pass None.
     pub fn run<'a>(
         &self,
-        lock: &DirLock,
+        lock: Option<&DirLock>,
         threads: usize,
         progress: Option<&'a mut dyn FnMut(&ProgressInfo)>,
         notice: Option<&'a mut dyn FnMut(&str)>,
         cancel: Option<&'a std::sync::atomic::AtomicBool>,
+        ranks: granum_run::engine::Ranks,
     ) -> Result<Option<Metrics>, StudyError> {
-        debug_assert_eq!(lock.path(), self.dir.join(POINT_LOCK));
+        debug_assert!(lock.is_none_or(|l| l.path() == self.dir.join(POINT_LOCK)));
+        debug_assert_eq!(lock.is_some(), ranks.writes());
         let opts = RunOptions {
             threads,
             progress,
             notice,
             cancel,
             from: self.from.clone(),
+            ranks,
             ..Default::default()
         };
         crate::point::run_point(&self.dir, &self.scenario, opts).map_err(|source| {
@@ -330,6 +335,10 @@ pub struct SlurmOptions {
     pub partition: Option<String>,
     /// `--account`.
     pub account: Option<String>,
+    /// MPI ranks per point (1: one process).
+    pub ranks: u32,
+    /// `srun --mpi=` plugin when `ranks` > 1.
+    pub srun_mpi: String,
 }
 
 /// A sized SLURM request.
@@ -365,12 +374,24 @@ pub fn slurm_request(
     };
     let size = job_size(&scn, threads, speed.unwrap_or(1e6))?;
     let time_limit = o.time.or_else(|| crate::sizing::slurm_time(size.time_s));
-    let mem = o.mem.or_else(|| crate::sizing::slurm_mem(size.mem_mib));
+    // every rank holds a copy of the whole cell (it reads the cell whole
+    // between engine calls), so a job needs the memory once per rank; the
+    // time limit stays one process's (an upper bound)
+    let ranks = o.ranks.max(1);
+    let mem = o
+        .mem
+        .or_else(|| crate::sizing::slurm_mem(size.mem_mib * ranks as u64));
     Ok(SlurmRequest {
         slurm: Slurm {
             partition: o.partition.clone(),
             time_limit,
             cpus_per_task: threads as u32,
+            ranks,
+            srun_mpi: if o.srun_mpi.is_empty() {
+                "pmix".into()
+            } else {
+                o.srun_mpi.clone()
+            },
             mem,
             account: o.account.clone(),
             collect: Some(collect),
@@ -400,6 +421,7 @@ impl SlurmRequest {
                 .map(|d| d.as_secs())
                 .unwrap_or(0),
             cpus_per_task: self.slurm.cpus_per_task,
+            ranks: self.slurm.ranks,
             mem: self.slurm.mem.clone(),
             time_limit: self.slurm.time_limit.clone(),
             speed: self.speed,
@@ -482,5 +504,20 @@ mod tests {
         let sub = r.submission("7", Some("8"), vec!["p".into()]);
         assert_eq!(sub.array_job, "7");
         assert_eq!(sub.speed, Some(1e6));
+        assert_eq!((r.slurm.ranks, sub.ranks), (1, 1));
+    }
+
+    #[test]
+    fn a_point_on_several_ranks_asks_for_a_cell_copy_per_rank() {
+        let collect = PointCommand::new("granum", ["study", "--collect"]);
+        let o = SlurmOptions {
+            speed: Some(1e6),
+            ranks: 3,
+            ..Default::default()
+        };
+        let r = slurm_request(Preset::Smoke, &o, collect).unwrap();
+        assert_eq!((r.slurm.ranks, r.slurm.srun_mpi.as_str()), (3, "pmix"));
+        assert_eq!(r.slurm.mem, crate::sizing::slurm_mem(3 * r.size.mem_mib));
+        assert_eq!(r.submission("7", None, vec![]).ranks, 3);
     }
 }

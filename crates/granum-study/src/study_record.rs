@@ -13,6 +13,10 @@ pub const STUDY_RECORD: &str = "study.json";
 /// Layout version of `study.json`.
 pub const STUDY_RECORD_VERSION: u32 = 1;
 
+fn one_rank() -> u32 {
+    1
+}
+
 /// One submission of a job array.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Submission {
@@ -28,6 +32,9 @@ pub struct Submission {
     pub submitted_unix: u64,
     /// The request per task.
     pub cpus_per_task: u32,
+    /// MPI ranks per task (1 before ranks existed).
+    #[serde(default = "one_rank")]
+    pub ranks: u32,
     /// `--mem` per task.
     pub mem: String,
     /// `--time` per task.
@@ -171,6 +178,7 @@ mod tests {
             points: pts.iter().map(|s| s.to_string()).collect(),
             submitted_unix: 0,
             cpus_per_task: 1,
+            ranks: 1,
             mem: "256M".into(),
             time_limit: "00:10:00".into(),
             speed: Some(1e6),

@@ -11,9 +11,52 @@ fn slurm() -> Slurm {
         partition: Some("compute".into()),
         time_limit: "1-12:00:00".into(),
         cpus_per_task: 4,
+        ranks: 1,
+        srun_mpi: "pmix".into(),
         mem: "8G".into(),
         account: Some("proj42".into()),
         collect: None,
+    }
+}
+
+#[test]
+fn a_point_on_several_ranks_is_an_n_task_job_started_by_srun() {
+    let tmp = tempfile::tempdir().unwrap();
+    let b = batch(tmp.path(), 3);
+    let s = Slurm {
+        ranks: 4,
+        cpus_per_task: 2,
+        ..slurm()
+    };
+    let (script, _) = s.write_files(&b).unwrap();
+    let text = fs::read_to_string(&script).unwrap();
+    for line in ["#SBATCH --ntasks=4", "#SBATCH --cpus-per-task=2"] {
+        assert!(text.lines().any(|l| l == line), "missing `{line}`:\n{text}");
+    }
+    assert!(
+        text.contains(
+            "srun --mpi=pmix --ntasks=4 --cpus-per-task=2 --kill-on-bad-exit=1 /opt/granum/bin/granum run-point \"$POINT_DIR\" >>"
+        ),
+        "{text}"
+    );
+    // one rank: no srun, one task
+    let (script, _) = slurm().write_files(&b).unwrap();
+    let text = fs::read_to_string(&script).unwrap();
+    assert!(!text.contains("srun"), "{text}");
+    for bad in [
+        Slurm {
+            ranks: 0,
+            ..slurm()
+        },
+        Slurm {
+            srun_mpi: "pm ix".into(),
+            ..slurm()
+        },
+    ] {
+        assert!(matches!(
+            bad.write_files(&b),
+            Err(SchedulerError::Option(_))
+        ));
     }
 }
 

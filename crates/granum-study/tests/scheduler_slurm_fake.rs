@@ -67,6 +67,8 @@ fn fake_sbatch_runs_every_array_task() {
         partition: Some("short".into()),
         time_limit: "00:10:00".into(),
         cpus_per_task: 2,
+        ranks: 1,
+        srun_mpi: "pmix".into(),
         mem: "1G".into(),
         account: None,
         collect: None,

@@ -56,6 +56,7 @@ fn each_rule_decides_a_state() {
         points: dirs[1..].to_vec(),
         submitted_unix: 0,
         cpus_per_task: 1,
+        ranks: 1,
         mem: "256M".into(),
         time_limit: "00:10:00".into(),
         speed: Some(1e6),

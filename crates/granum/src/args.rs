@@ -380,6 +380,14 @@ pub struct StudyArgs {
     /// SLURM memory per task (`auto`: from particles, contacts and the CG grid, with margin).
     #[arg(long, default_value = "auto")]
     pub slurm_mem: Limit,
+    /// MPI ranks per point (SLURM: each point an N-task job started by
+    /// `srun`; needs granum built with `--features mpi`). The results do not
+    /// depend on it.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub ranks: u32,
+    /// `srun --mpi=` plugin for points on several ranks (`pmix` for Open MPI).
+    #[arg(long, default_value = "pmix")]
+    pub slurm_mpi: String,
 }
 
 /// `granum run-point`.

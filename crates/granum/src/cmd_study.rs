@@ -26,13 +26,47 @@ fn note_stale(lock: &DirLock) {
 
 /// `granum run-point DIR --preset P`: one point of a study (used by the schedulers).
 pub fn run_point(a: RunPointArgs) -> Result<()> {
+    let ranks = crate::ranks::detect()?;
+    let result = run_point_on(a, ranks.clone());
+    if let (Err(e), granum_run::engine::Ranks::Many(c)) = (&result, &ranks) {
+        eprintln!("granum: rank {} of {}: {e:#}", c.rank(), c.size());
+        c.abort(1);
+    }
+    result
+}
+
+fn run_point_on(a: RunPointArgs, ranks: granum_run::engine::Ranks) -> Result<()> {
     let job = PointJob::load(&a.dir, a.preset.study())?;
-    let lock = job.lock()?;
-    note_stale(&lock);
+    // rank 0 holds the point's lock for all of them
+    let lock = if ranks.writes() {
+        let lock = job.lock()?;
+        note_stale(&lock);
+        Some(lock)
+    } else {
+        None
+    };
     let mut prog = crate::progress::Progress::new(&job.params.dir);
     let mut cb = |p: &granum_run::run::ProgressInfo| prog.show(p);
     let mut note = |m: &str| eprintln!("{m}");
-    let m = job.run(&lock, a.threads, Some(&mut cb), Some(&mut note), None)?;
+    let writes = ranks.writes();
+    let (_, size) = ranks.rank();
+    if size > 1 && writes {
+        eprintln!(
+            "{size} ranks x {} thread(s): the cell is split into {size} slabs along y",
+            a.threads
+        );
+    }
+    let m = job.run(
+        lock.as_ref(),
+        a.threads,
+        writes.then_some(&mut cb as &mut dyn FnMut(&granum_run::run::ProgressInfo)),
+        writes.then_some(&mut note as &mut dyn FnMut(&str)),
+        None,
+        ranks,
+    )?;
+    if !writes {
+        return Ok(());
+    }
     prog.finish();
     if let Some(m) = m {
         eprintln!(
@@ -92,6 +126,8 @@ fn slurm_request(a: &StudyArgs, preset: Preset, out: &Path) -> Result<SlurmReque
         speed: a.slurm_speed,
         partition: a.slurm_partition.clone(),
         account: a.slurm_account.clone(),
+        ranks: a.ranks,
+        srun_mpi: a.slurm_mpi.clone(),
     };
     let r = study::slurm_request(preset, &o, collect_command(preset, out)?)?;
     if let (true, Some(v)) = (r.speed_measured, r.speed) {
@@ -99,6 +135,12 @@ fn slurm_request(a: &StudyArgs, preset: Preset, out: &Path) -> Result<SlurmReque
             "measured engine speed at {} thread(s): {v:.3e} particle-steps/s \
              (give --slurm-speed to use another)",
             r.threads
+        );
+    }
+    if r.slurm.ranks > 1 {
+        eprintln!(
+            "each point on {} MPI ranks (srun --mpi={}) of {} CPU(s) each; memory for a copy of the cell per rank, time as for one rank",
+            r.slurm.ranks, r.slurm.srun_mpi, r.threads
         );
     }
     eprintln!(
@@ -119,6 +161,19 @@ fn slurm_request(a: &StudyArgs, preset: Preset, out: &Path) -> Result<SlurmReque
 pub fn study(a: StudyArgs) -> Result<ExitCode> {
     if let Some(dir) = &a.status {
         return status(dir, a.json);
+    }
+    if a.ranks > 1 && a.scheduler != SchedulerKind::Slurm {
+        anyhow::bail!(
+            "--ranks {} needs --scheduler slurm (on one machine, run a point with `mpirun -n {} granum run ...`)",
+            a.ranks,
+            a.ranks
+        );
+    }
+    if a.ranks > 1 && !cfg!(feature = "mpi") {
+        anyhow::bail!(
+            "--ranks {} needs a granum built with MPI: `cargo build --release -p granum --features mpi` (scripts/install-mpi.sh installs Open MPI)",
+            a.ranks
+        );
     }
     let preset = a.preset.study();
     let out = a

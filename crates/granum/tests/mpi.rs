@@ -230,3 +230,80 @@ fn a_killed_rank_ends_the_job_and_the_run_resumes_on_other_ranks() {
     let out = ok(mpirun(3, &["run", "--resume", d.to_str().unwrap()]));
     assert_eq!(digest(&d), digest(&one), "{out}");
 }
+
+/// Whether a one-node SLURM is up (scripts/slurm-local.sh up); under CI its
+/// absence fails the test (.ci/run brings it up before the MPI tests).
+fn have_slurm() -> bool {
+    let up = Command::new("sinfo")
+        .args(["-h", "-o", "%T"])
+        .output()
+        .is_ok_and(|o| {
+            let s = String::from_utf8_lossy(&o.stdout);
+            o.status.success() && ["idle", "mixed", "allocated"].contains(&s.trim())
+        });
+    if !up {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "no running SLURM under CI: scripts/slurm-local.sh up"
+        );
+        eprintln!("skipped: no running SLURM (scripts/slurm-local.sh up)");
+    }
+    up
+}
+
+#[test]
+fn a_study_point_submitted_on_two_ranks_equals_the_local_one() {
+    if !have_mpirun() || !have_slurm() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let (local, cluster) = (tmp.path().join("local"), tmp.path().join("cluster"));
+    let study = |out: &Path, extra: &[&str]| {
+        let mut c = granum();
+        c.args(["study", "--preset", "smoke", "--points", "A_0", "--out"])
+            .arg(out)
+            .args(extra);
+        c
+    };
+    ok(study(&local, &["--jobs", "1"]));
+    let out = ok(study(
+        &cluster,
+        &[
+            "--scheduler",
+            "slurm",
+            "--ranks",
+            "2",
+            "--slurm-time",
+            "00:10:00",
+        ],
+    ));
+    assert!(out.contains("2 MPI ranks"), "{out}");
+    let script = std::fs::read_to_string(
+        cluster
+            .join(granum_study::scheduler::SLURM_DIR)
+            .join("array.sh"),
+    )
+    .unwrap();
+    assert!(script.contains("#SBATCH --ntasks=2"), "{script}");
+    let point = cluster.join("ms0_mr0_mt0");
+    let t0 = Instant::now();
+    while !point.join("metrics.json").is_file() || !point.join("done").is_file() {
+        if t0.elapsed() > Duration::from_secs(400) {
+            let log = std::fs::read_to_string(point.join("point.log")).unwrap_or_default();
+            let q = Command::new("squeue").arg("-a").output().map(|o| text(&o));
+            panic!("the 2-rank point did not finish: {q:?}\n{log}");
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let status = ok({
+        let mut c = granum();
+        c.args(["study", "--status"]).arg(&cluster);
+        c
+    });
+    assert!(status.contains("(2 ranks)"), "{status}");
+    let lp = local.join("ms0_mr0_mt0");
+    assert_eq!(digest(&point), digest(&lp));
+    assert_eq!(metrics(&point), metrics(&lp));
+    let log = std::fs::read_to_string(point.join("point.log")).unwrap();
+    assert!(log.contains("2 ranks"), "{log}");
+}
