@@ -316,7 +316,7 @@ impl DistSim {
     /// status; returns whether the Verlet list is stale (collective).
     fn refresh(&mut self, error: Option<DemError>) -> Result<bool, DistError> {
         let me = self.comm.rank();
-        let mine = self.local.displacements(0..self.n_owned);
+        let mine = self.local.last_displacements();
         let p = self.local.particles();
         let out: Vec<Vec<u8>> = self
             .send
@@ -585,8 +585,9 @@ impl DistSim {
             pair_history,
             wall_history,
         };
+        let owned = Some(self.n_owned);
         self.local
-            .replace_state(state)
+            .replace_state(state, owned)
             .map_err(|source| DistError::Dem { rank, source })
     }
 

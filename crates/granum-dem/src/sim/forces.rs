@@ -128,7 +128,8 @@ impl Simulation {
         };
         // 2. wall contacts, gather per particle, gravity, closing half kick
         let nw = walls.len();
-        let n = pos.len();
+        // a distributed rank gathers its own particles only
+        let n = self.owned.unwrap_or(pos.len());
         let (gath, g_start) = (&self.gath, &self.g_start);
         // the largest displacement since the build, with a margin for the
         // rounding of the distances (walls are at rest)

@@ -27,8 +27,10 @@ impl Simulation {
         let img = domain.image();
         let lim = 0.25 * self.nlist.skin * self.nlist.skin;
         let x_ref = self.nlist.reference_positions();
-        let n = self.particles.len();
-        let stale = x_ref.len() != n;
+        let stale = x_ref.len() != self.particles.len();
+        // a distributed rank moves its own particles only (its ghosts take
+        // their owners' motion)
+        let n = self.owned.unwrap_or(self.particles.len());
         let Particles {
             pos,
             vel,
@@ -71,6 +73,7 @@ impl Simulation {
             Displacements::default(),
             Displacements::merge,
         );
+        self.last_top = top;
         self.max_disp = if top.nan {
             f64::INFINITY
         } else {

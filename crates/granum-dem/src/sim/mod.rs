@@ -85,7 +85,7 @@ impl Simulation {
         species: SpeciesTable,
         walls: Vec<FlatWall>,
     ) -> Result<Self, DemError> {
-        Self::build(cfg, particles, species, walls, None)
+        Self::build(cfg, particles, species, walls, None, None)
     }
 
     /// The set-up checks of [`Self::new`] (parameters, particles, walls,
@@ -162,6 +162,7 @@ impl Simulation {
         species: SpeciesTable,
         walls: Vec<FlatWall>,
         reuse: Option<Arc<rayon::ThreadPool>>,
+        owned: Option<usize>,
     ) -> Result<Self, DemError> {
         let step_limit = Self::validate(&cfg, &particles, &species, &walls)?;
         let pool = if let Some(pool) = reuse {
@@ -218,6 +219,8 @@ impl Simulation {
             pool,
             step_limit,
             timings: Timings::default(),
+            owned: owned.map(|k| k.min(n)),
+            last_top: Default::default(),
         };
         sim.rebuild();
         Ok(sim)

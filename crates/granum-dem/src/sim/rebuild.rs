@@ -66,7 +66,12 @@ impl Simulation {
         let n = p.len();
         let old_id: &[u32] = if perm.is_some() { &old_id } else { &p.id };
         // the list's own copy is not kept (the slots hold the pairs)
-        let built = std::mem::take(&mut self.nlist.pairs);
+        let mut built = std::mem::take(&mut self.nlist.pairs);
+        if let Some(k) = self.owned {
+            // a distributed rank needs no pair of two ghosts
+            let k = k as u32;
+            built.retain(|&[a, b]| a < k || b < k);
+        }
         let m = built.len();
         // the places are u32 (the lane kernel writes through them
         // unchecked; the sort keys below hold a slot in 32 bits)

@@ -125,6 +125,15 @@ impl Simulation {
             .apply(self.particles.pos[k] - x_ref[k])
     }
 
+    /// The displacements since the last list build found by the last
+    /// [`Self::begin_step`], over the particles it moved (a rank's own): the
+    /// largest, and the second largest where the largest exceeds half the
+    /// skin (else possibly 0; merged over ranks in any order, they decide
+    /// [`list_stale`] as one process's would).
+    pub fn last_displacements(&self) -> Displacements {
+        self.last_top
+    }
+
     /// The two largest squared displacements since the last list build of
     /// the particles in `range` (storage indices).
     pub fn displacements(&self, range: Range<usize>) -> Displacements {
@@ -174,7 +183,11 @@ impl Simulation {
     /// Replaces the particles and springs by `state` (a new set after
     /// particles moved between processes), keeping the settings, species,
     /// walls, thread pool, timings and build count; builds the Verlet list.
-    pub fn replace_state(&mut self, state: SimState) -> Result<(), DemError> {
+    ///
+    /// With `owned = Some(k)` the particles `0..k` are this rank's and the
+    /// others its ghosts: no pair of two ghosts is listed, and the ghosts are
+    /// neither moved by the drift nor gathered (their forces stay stale).
+    pub fn replace_state(&mut self, state: SimState, owned: Option<usize>) -> Result<(), DemError> {
         let pool = self.pool.take();
         let builds = self.nlist.builds;
         let timings = self.timings;
@@ -185,6 +198,7 @@ impl Simulation {
             self.species.clone(),
             self.walls.clone(),
             pool,
+            owned,
         )?;
         sim.time = state.time;
         sim.step = state.step;

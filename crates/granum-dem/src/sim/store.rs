@@ -92,6 +92,14 @@ pub struct Simulation {
     pub(super) pool: Option<Arc<rayon::ThreadPool>>,
     pub(super) step_limit: StepLimit,
     pub(super) timings: Timings,
+    /// On a distributed rank: its own particles are `0..owned`, its ghosts
+    /// after them (no pair of two ghosts is listed; ghosts are neither
+    /// moved nor gathered: their owners' motion overwrites theirs). None:
+    /// every particle is this simulation's.
+    pub(super) owned: Option<usize>,
+    /// The displacements since the list build found by the last opening
+    /// drift (see [`super::split::Displacements`]).
+    pub(super) last_top: super::split::Displacements,
 }
 
 /// The slots of the previous list.
