@@ -25,6 +25,7 @@ pub mod dist;
 pub mod local;
 #[cfg(feature = "mpi")]
 pub mod mpi_comm;
+pub mod plan;
 pub mod slabs;
 pub mod wire;
 

@@ -439,6 +439,24 @@ pub enum BenchCmd {
     /// number of ranks or threads. `bench/ranks-vs-threads.sh` alternates
     /// ranks and threads on the same state.
     Ranks(RanksBenchArgs),
+    /// The decomposition of a state over 2-64 ranks, counted (not timed):
+    /// particles and ghosts per rank, bytes each sends per step, engine and
+    /// whole-cell-view memory per rank, from the code that runs it.
+    Decomposition(DecompositionBenchArgs),
+}
+
+/// `granum bench decomposition`.
+#[derive(Args)]
+pub struct DecompositionBenchArgs {
+    /// LAMMPS write_data file of the reference case.
+    #[arg(long, required_unless_present = "from", conflicts_with = "from")]
+    pub lammps_data: Option<PathBuf>,
+    /// A run's saved state (a stage file or checkpoint).
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    /// Rank counts (comma separated).
+    #[arg(long, value_delimiter = ',', default_value = "2,4,8,16,32,64")]
+    pub ranks: Vec<usize>,
 }
 
 /// `granum bench ranks`.

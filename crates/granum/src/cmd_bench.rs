@@ -14,6 +14,7 @@ pub fn bench(cmd: BenchCmd) -> Result<()> {
         BenchCmd::Cell(a) => cell(a),
         BenchCmd::Ingest(a) => ingest(a),
         BenchCmd::Ranks(a) => crate::cmd_bench_ranks::bench_ranks(a),
+        BenchCmd::Decomposition(a) => crate::cmd_bench_ranks::decomposition(a),
     }
 }
 

@@ -1,7 +1,7 @@
 //! `granum bench ranks`: one cell stepped on the ranks of an MPI launch (or
 //! on this process), timed, with the decomposition's counts and the digest.
 
-use crate::args::RanksBenchArgs;
+use crate::args::{DecompositionBenchArgs, RanksBenchArgs};
 use anyhow::{Context, Result};
 use granum_io::lammps::LammpsData;
 use granum_run::checkpoint::state_digest;
@@ -20,11 +20,16 @@ pub fn bench_ranks(a: RanksBenchArgs) -> Result<()> {
     result
 }
 
-fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
-    // the state as one process would step it, on every rank alike
-    let (what, one) = match (&a.from, &a.lammps_data) {
+/// The simulation of a stage file or of the reference case, as one process
+/// would step it, and what it is.
+fn one_process(
+    from: &Option<std::path::PathBuf>,
+    lammps_data: &Option<std::path::PathBuf>,
+    threads: usize,
+) -> Result<(String, granum_dem::Simulation)> {
+    Ok(match (from, lammps_data) {
         (Some(f), _) => {
-            let (_, run) = granum_run::run::read_state(f, a.threads)
+            let (_, run) = granum_run::run::read_state(f, threads)
                 .with_context(|| format!("reading {}", f.display()))?;
             let Engine::One(sim) = run.sim else {
                 unreachable!("read on one process")
@@ -33,17 +38,66 @@ fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
         }
         (None, Some(d)) => {
             let data = LammpsData::read(d).with_context(|| format!("reading {}", d.display()))?;
-            let sim = reference_simulation(
-                &data,
-                BenchModel::Full,
-                a.threads,
-                true,
-                KernelChoice::Avx512,
-            )?;
+            let sim =
+                reference_simulation(&data, BenchModel::Full, threads, true, KernelChoice::Avx512)?;
             (d.display().to_string(), sim)
         }
         (None, None) => unreachable!("clap requires one"),
-    };
+    })
+}
+
+/// `granum bench decomposition`.
+pub fn decomposition(a: DecompositionBenchArgs) -> Result<()> {
+    let (what, one) = one_process(&a.from, &a.lammps_data, 1)?;
+    let (cfg, state) = (one.config().clone(), one.state());
+    let n = state.particles.len();
+    let contacts = state.pair_history.len() + state.wall_history.len();
+    println!(
+        "{what}: {n} particles, {contacts} contacts ({:.2} per particle), slabs along y, counted",
+        contacts as f64 / n.max(1) as f64
+    );
+    println!(
+        "{:>5} {:>9} {:>6} {:>9} {:>7} {:>10} {:>10} {:>11} {:>10}  slab / depth",
+        "ranks",
+        "owned",
+        "imbal",
+        "ghosts",
+        "ghost%",
+        "sent B/st",
+        "max B/st",
+        "engine MiB",
+        "view MiB"
+    );
+    let mib = |b: usize| b as f64 / (1024.0 * 1024.0);
+    for &r in &a.ranks {
+        let p = granum_dist::plan::plan(&cfg, &state, one.species(), one.walls(), 1, r.max(1))?;
+        let rk = &p.ranks;
+        let mean = |f: &dyn Fn(&granum_dist::plan::RankPlan) -> usize| {
+            rk.iter().map(f).sum::<usize>() as f64 / rk.len() as f64
+        };
+        let max =
+            |f: &dyn Fn(&granum_dist::plan::RankPlan) -> usize| rk.iter().map(f).max().unwrap_or(0);
+        let owned = mean(&|x| x.owned);
+        let ghosts = mean(&|x| x.ghosts);
+        let wmin = p.widths.iter().copied().fold(f64::INFINITY, f64::min);
+        println!(
+            "{r:>5} {owned:>9.0} {:>6.3} {ghosts:>9.0} {:>6.1}% {:>10.0} {:>10} {:>11.1} {:>10.1}  {:.2} / {:.2}",
+            max(&|x| x.owned) as f64 / owned.max(1.0),
+            100.0 * ghosts / owned.max(1.0),
+            mean(&|x| x.refresh_bytes),
+            max(&|x| x.refresh_bytes),
+            mib(max(&|x| x.engine_bytes)),
+            mib(p.view_bytes),
+            wmin,
+            p.depth
+        );
+    }
+    Ok(())
+}
+
+fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
+    // the state as one process would step it, on every rank alike
+    let (what, one) = one_process(&a.from, &a.lammps_data, a.threads)?;
     let (cfg, state, species, walls) = (
         one.config().clone(),
         one.state(),
