@@ -35,6 +35,8 @@ pub struct DistCell {
     contacts: Vec<ContactView>,
     time: f64,
     step: u64,
+    /// Particles per rank when the cell was split.
+    balance: Vec<usize>,
 }
 
 impl DistCell {
@@ -81,8 +83,15 @@ impl DistCell {
             contacts: Vec::new(),
             time,
             step,
+            balance: Vec::new(),
         };
         c.gather()?;
+        let slabs = c.sim.slabs();
+        let mut balance = vec![0usize; slabs.ranks()];
+        for &x in &c.particles.pos {
+            balance[slabs.owner(x)] += 1;
+        }
+        c.balance = balance;
         Ok(c)
     }
 
@@ -101,6 +110,15 @@ impl DistCell {
             .all_gather(&[flag as u8])
             .map_err(DistError::from)?;
         Ok(all.iter().any(|b| b[0] != 0))
+    }
+
+    /// Particles per rank when the cell was split, and the largest over
+    /// the mean (1 = balanced).
+    pub fn balance(&self) -> (f64, &[usize]) {
+        let b = &self.balance;
+        let mean = b.iter().sum::<usize>() as f64 / b.len().max(1) as f64;
+        let max = b.iter().copied().max().unwrap_or(0) as f64;
+        (if mean > 0.0 { max / mean } else { 1.0 }, b)
     }
 
     /// The distributed simulation underneath.

@@ -97,6 +97,9 @@ pub struct DistSim {
     /// the others at the next exchange.
     failed: Option<DemError>,
     migrations: u64,
+    /// Wall seconds in the per-step exchange (waiting for the slowest rank
+    /// included) and in migrations.
+    seconds: (f64, f64),
 }
 
 /// Bytes of one ghost's refresh: position, velocity, angular velocity.
@@ -139,6 +142,7 @@ impl DistSim {
             recv: Vec::new(),
             failed: None,
             migrations: 0,
+            seconds: (0.0, 0.0),
         };
         // every rank holds the whole state: each takes its particles, and
         // the ghosts it needs, without sending anything
@@ -208,6 +212,12 @@ impl DistSim {
         &self.local
     }
 
+    /// Wall seconds this rank spent in the per-step exchange (waiting for
+    /// the slowest rank included) and in migrations (each a list build).
+    pub fn exchange_seconds(&self) -> (f64, f64) {
+        self.seconds
+    }
+
     /// Times particles moved between ranks (each at a list rebuild).
     pub fn migrations(&self) -> u64 {
         self.migrations
@@ -266,9 +276,13 @@ impl DistSim {
                 Some(e) => Err(e),
                 None => self.local.begin_step(),
             };
+            let t0 = std::time::Instant::now();
             let stale = self.refresh(began.err())?;
+            let t1 = std::time::Instant::now();
+            self.seconds.0 += (t1 - t0).as_secs_f64();
             if stale {
                 self.migrate()?;
+                self.seconds.1 += t1.elapsed().as_secs_f64();
             }
             if let Err(e) = self.local.end_step(left == 0) {
                 self.failed = Some(e);

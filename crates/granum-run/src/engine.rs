@@ -148,6 +148,18 @@ impl Engine {
         }
     }
 
+    /// The number of ranks and the largest rank's particle count over the
+    /// mean when the cell was split (1 and 1.0 on one process).
+    pub fn ranks_balance(&self) -> (usize, f64) {
+        match self {
+            Engine::One(_) => (1, 1.0),
+            Engine::Many(c) => {
+                let (imb, b) = c.balance();
+                (b.len(), imb)
+            }
+        }
+    }
+
     /// Advances `n` steps.
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
         both!(self, s => s.run(n))

@@ -254,6 +254,10 @@ pub struct RunArgs {
     /// Start from another run's stage file (stage_walls.bin / stage_fill.bin).
     #[arg(long, conflicts_with = "resume")]
     pub from: Option<PathBuf>,
+    /// End every stage after this many of its steps, the pours as if
+    /// settled (checks and benchmarks of large cells: not a physical run).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub stage_steps: Option<u64>,
 }
 
 /// `granum preset`.

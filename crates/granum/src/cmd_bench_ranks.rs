@@ -121,6 +121,11 @@ fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
         Engine::Many(c) => Some((c.dist().all_counts()?, c.dist().migrations())),
         Engine::One(_) => None,
     };
+    let t = engine.timings();
+    let (exchange, migrating) = match &engine {
+        Engine::Many(c) => c.dist().exchange_seconds(),
+        Engine::One(_) => (0.0, 0.0),
+    };
     if rank > 0 {
         return Ok(());
     }
@@ -129,6 +134,13 @@ fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
         a.threads,
         a.steps,
         (n as f64) * (a.steps as f64) / secs
+    );
+    println!(
+        "  rank 0: forces {:.2} s, drift {:.2} s, list builds {:.2} s (migrations {migrating:.2} s of them), exchange {exchange:.2} s, rest {:.2} s",
+        t.forces,
+        t.integrate,
+        t.neighbor,
+        secs - t.forces - t.integrate - t.neighbor - exchange - t.checks
     );
     if let Some((c, migrations)) = counts {
         let owned: Vec<usize> = c.iter().map(|c| c.owned).collect();

@@ -67,6 +67,7 @@ fn run_on(a: RunArgs, ranks: Ranks) -> Result<()> {
         notice: writes.then_some(&mut note as &mut dyn FnMut(&str)),
         until,
         from: a.from,
+        stage_steps: a.stage_steps,
         ranks,
         ..Default::default()
     };
@@ -87,6 +88,12 @@ fn run_on(a: RunArgs, ranks: Ranks) -> Result<()> {
         return Ok(());
     }
     let s = granum_run::run::read_summary(&dir)?;
+    if s.ranks > 1 {
+        eprintln!(
+            "{} ranks x {} thread(s); the shear stage split with imbalance {:.4} (largest rank / mean)",
+            s.ranks, s.threads, s.rank_imbalance
+        );
+    }
     eprintln!(
         "done: {} free + {} fixed particles ({} taken out of the rough walls), bed height {:.2} d, {:.1} s wall time, {:.3e} particle-steps/s, digest {}",
         s.n_free, s.n_fixed, s.removed_from_walls, s.bed_height, s.wall_seconds, s.particle_steps_per_second, s.state_digest

@@ -438,6 +438,8 @@ pub fn run_cell(
         seed: scenario.seed,
         dt,
         threads: opts.threads,
+        ranks: run.sim.ranks_balance().0,
+        rank_imbalance: run.sim.ranks_balance().1,
         wall_seconds: book.wall_seconds,
         particle_steps: book.particle_steps,
         particle_steps_per_second: book.particle_steps / book.wall_seconds.max(1e-9),

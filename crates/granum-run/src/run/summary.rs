@@ -94,8 +94,15 @@ pub struct RunSummary {
     pub seed: u64,
     /// Time step.
     pub dt: f64,
-    /// Worker threads of the last sitting.
+    /// Worker threads of the last sitting (per rank).
     pub threads: usize,
+    /// MPI ranks of the last sitting (1: one process).
+    #[serde(default = "one_rank")]
+    pub ranks: usize,
+    /// The largest rank's particle count over the mean when the last stage
+    /// was split over the ranks (1: balanced, or one process).
+    #[serde(default = "balanced")]
+    pub rank_imbalance: f64,
     /// Wall-clock seconds over every sitting.
     pub wall_seconds: f64,
     /// Particle-steps over every sitting.
@@ -122,6 +129,14 @@ pub struct RunSummary {
     /// Hex of the 64-bit digest over every position, velocity, angular
     /// velocity and spring at the end (bit-identity check).
     pub state_digest: String,
+}
+
+fn one_rank() -> usize {
+    1
+}
+
+fn balanced() -> f64 {
+    1.0
 }
 
 /// Current layout version of run.json.
