@@ -1,15 +1,19 @@
-//! The whole cell as one process would see it, from a [`DistSim`]: after
-//! every [`DistCell::run`] each rank receives every particle (in id order)
-//! and every active contact (pairs by the ids of P and I, then wall
-//! contacts by particle id and wall, as [`Simulation::for_each_contact`]
-//! visits them), so that whatever reads the cell between runs (stage tests,
-//! time series, coarse-graining samples, checkpoints) reads the same bits
-//! on every rank as in one process, and needs no collective of its own.
+//! The whole cell as one process would see it, from a [`DistSim`]: at
+//! [`DistCell::sync`] each rank receives every particle (in id order) and
+//! every active contact (pairs by the ids of P and I, then wall contacts by
+//! particle id and wall, as [`Simulation::for_each_contact`] visits them),
+//! so that whatever reads the cell between runs (stage tests, time series,
+//! coarse-graining samples, checkpoints) reads the same bits on every rank
+//! as in one process, and needs no collective of its own.
 //!
-//! The price is one gather of the cell per run call and a copy of the
-//! whole cell on every rank: fine for the cells of the study (2·10⁴
-//! particles, a gather per 101 steps); cells of 10⁶ particles need
-//! rank-local sampling instead (not done yet).
+//! Every rank calls `sync` at the same points (the run's reads are the same
+//! on every rank); a read of a cell stepped since its last sync panics
+//! rather than return old data. The price is one gather of the cell per
+//! sync and a copy of the whole cell on every rank: fine for the cells of
+//! the study (2·10⁴ particles, a sync per time-series row); cells of 10⁶
+//! particles need rank-local reads instead (not done yet).
+//!
+//! [`Simulation::for_each_contact`]: granum_dem::Simulation::for_each_contact
 
 use crate::comm::Comm;
 use crate::dist::{DistError, DistSim};
@@ -37,6 +41,8 @@ pub struct DistCell {
     step: u64,
     /// Particles per rank when the cell was split.
     balance: Vec<usize>,
+    /// Particles in the cell (constant between splits).
+    n: usize,
 }
 
 impl DistCell {
@@ -84,8 +90,10 @@ impl DistCell {
             time,
             step,
             balance: Vec::new(),
+            n: 0,
         };
         c.gather()?;
+        c.n = c.particles.len();
         let slabs = c.sim.slabs();
         let mut balance = vec![0usize; slabs.ranks()];
         for &x in &c.particles.pos {
@@ -95,11 +103,45 @@ impl DistCell {
         Ok(c)
     }
 
-    /// Advances `n` steps (collective), then gathers the cell.
+    /// Advances `n` steps (collective).
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
         self.sim.run(n)?;
-        self.gather()?;
         Ok(())
+    }
+
+    /// Gathers the cell where it was stepped since the last gather
+    /// (collective: every rank calls it at the same points).
+    pub fn sync(&mut self) -> Result<(), DemError> {
+        if self.step != self.sim.local().step_count() {
+            self.gather()?;
+        }
+        Ok(())
+    }
+
+    /// Whether `f` holds for some particle of some rank (collective): each
+    /// rank tests its own particles (`f(particles, index)` on its
+    /// simulation's storage), without gathering the cell.
+    pub fn any_particle(&self, f: impl Fn(&Particles, usize) -> bool) -> Result<bool, DemError> {
+        let p = self.sim.local().particles();
+        let mine = (0..self.sim.counts().owned).any(|k| f(p, k));
+        self.any(mine)
+    }
+
+    /// Particles in the cell.
+    pub fn particle_count(&self) -> usize {
+        self.n
+    }
+
+    /// Panics when the cell was stepped since its last [`Self::sync`]: its
+    /// view would be an older state's.
+    fn fresh(&self) {
+        assert_eq!(
+            self.step,
+            self.sim.local().step_count(),
+            "the distributed cell was read at step {} before DistCell::sync (its view is of step {})",
+            self.sim.local().step_count(),
+            self.step
+        );
     }
 
     /// Whether `flag` is true on any rank (collective).
@@ -126,8 +168,9 @@ impl DistCell {
         &self.sim
     }
 
-    /// Every particle, in id order.
+    /// Every particle, in id order (after [`Self::sync`]).
     pub fn particles(&self) -> &Particles {
+        self.fresh();
         &self.particles
     }
     /// Indices of the particles in id order (they are stored so).
@@ -136,11 +179,11 @@ impl DistCell {
     }
     /// Simulated time.
     pub fn time(&self) -> f64 {
-        self.time
+        self.sim.local().time()
     }
     /// Steps done.
     pub fn step_count(&self) -> u64 {
-        self.step
+        self.sim.local().step_count()
     }
     /// The time step.
     pub fn dt(&self) -> f64 {
@@ -173,6 +216,7 @@ impl DistCell {
 
     /// Calls `f` for every active contact, in the order of one process.
     pub fn for_each_contact(&self, mut f: impl FnMut(ContactView)) {
+        self.fresh();
         for c in &self.contacts {
             f(*c);
         }
@@ -180,11 +224,13 @@ impl DistCell {
 
     /// `f` of every active contact, in the order of one process.
     pub fn map_contacts<T>(&self, f: impl Fn(ContactView) -> T) -> Vec<T> {
+        self.fresh();
         self.contacts.iter().map(|&c| f(c)).collect()
     }
 
     /// Energies and contact statistics, the bits of one process.
     pub fn diagnostics(&self) -> Diagnostics {
+        self.fresh();
         let p = &self.particles;
         let terms = self
             .contacts
@@ -196,6 +242,7 @@ impl DistCell {
 
     /// The whole state, as [`granum_dem::Simulation::state`] gives it.
     pub fn state(&self) -> SimState {
+        self.fresh();
         let p = &self.particles;
         let mut pair_history = Vec::new();
         let mut wall_history = Vec::new();

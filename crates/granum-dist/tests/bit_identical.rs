@@ -254,6 +254,10 @@ fn the_gathered_cell_reads_as_one_process() {
         let mut d =
             DistCell::from_state(std::rc::Rc::new(c), cfg, start.clone(), species, walls).unwrap();
         d.run(300).unwrap();
+        // stepped and not gathered: reading it would give an old state
+        let stale = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| d.particles().len()));
+        assert!(stale.is_err(), "a read before sync must fail");
+        d.sync().unwrap();
         let mut got = Vec::new();
         d.for_each_contact(|c| got.push(contact_bits(d.particles(), &c)));
         (

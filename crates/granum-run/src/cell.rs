@@ -425,6 +425,7 @@ impl CellRun {
                     self.sim.run(k)?;
                     self.last_steps += k;
                     if self.at_check() {
+                        self.sim.sync()?;
                         self.check_energy()?;
                     }
                     if self.at_check() && self.sim.time() >= self.spec.min_settle_time {
@@ -501,11 +502,13 @@ impl CellRun {
     /// [`remove_trapped`]); the simulation continues from the same state.
     fn absorb_trapped(&mut self) -> Result<(), DemError> {
         let hw = 0.5 * self.spec.width;
-        let p = self.sim.particles();
-        let any = (0..p.len()).any(|k| p.kind[k] == Kind::Free && in_wall_layer(p.pos[k], hw));
+        let any = self
+            .sim
+            .any_particle(|p, k| p.kind[k] == Kind::Free && in_wall_layer(p.pos[k], hw))?;
         if !any {
             return Ok(());
         }
+        self.sim.sync()?;
         let mut state = self.sim.state();
         self.removed_from_walls += remove_trapped(&mut state, hw);
         self.sim = Engine::from_state(
@@ -530,6 +533,7 @@ impl CellRun {
     }
 
     fn finish_stage(&mut self) -> Result<(), DemError> {
+        self.sim.sync()?;
         self.last_stage_end = (self.sim.time(), self.sim.step_count());
         self.past_list_work = self.list_work();
         let spec = &self.spec;

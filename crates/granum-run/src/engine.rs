@@ -1,10 +1,11 @@
 //! The engine a cell runs on: one process ([`Simulation`]) or several ranks
 //! ([`DistCell`]), read the same way. Everything a run reads between engine
 //! calls (particles in some order, contacts, diagnostics, the state) has
-//! the same bits on either; a distributed engine's collectives all happen
-//! inside [`Engine::run`] and the constructors, which every rank calls at
-//! the same points, so reading needs no collective and one rank alone may
-//! write files.
+//! the same bits on either. A distributed engine's collectives all happen
+//! in [`Engine::run`], [`Engine::sync`], [`Engine::any_particle`] and the
+//! constructors, which every rank calls at the same points; after a sync,
+//! reading needs no collective, so one rank alone may write files. A read
+//! of a distributed engine stepped since its last sync panics.
 
 use granum_dem::{
     ContactView, DemError, Diagnostics, FlatWall, Particles, SimConfig, SimState, Simulation,
@@ -163,6 +164,32 @@ impl Engine {
     /// Advances `n` steps.
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
         both!(self, s => s.run(n))
+    }
+    /// Makes the whole cell readable after steps (collective on several
+    /// ranks, where it gathers the cell; nothing on one process).
+    pub fn sync(&mut self) -> Result<(), DemError> {
+        match self {
+            Engine::One(_) => Ok(()),
+            Engine::Many(c) => c.sync(),
+        }
+    }
+    /// Whether `f(particles, index)` holds for some particle (collective on
+    /// several ranks, each testing its own particles; no sync needed).
+    pub fn any_particle(&self, f: impl Fn(&Particles, usize) -> bool) -> Result<bool, DemError> {
+        match self {
+            Engine::One(s) => {
+                let p = s.particles();
+                Ok((0..p.len()).any(|k| f(p, k)))
+            }
+            Engine::Many(c) => c.any_particle(f),
+        }
+    }
+    /// Particles in the cell (no sync needed).
+    pub fn particle_count(&self) -> usize {
+        match self {
+            Engine::One(s) => s.particles().len(),
+            Engine::Many(c) => c.particle_count(),
+        }
     }
     /// The particles.
     pub fn particles(&self) -> &Particles {

@@ -476,9 +476,14 @@ pub struct RanksBenchArgs {
     #[arg(long, default_value_t = 2020)]
     pub steps: u64,
     /// Steps per engine call (a run calls it per 101 steps, at the stage
-    /// tests; each call gathers the cell on every rank).
+    /// tests).
     #[arg(long, default_value_t = 101, value_parser = clap::value_parser!(u64).range(1..))]
     pub chunk: u64,
+    /// Gather the whole cell on every rank every this many steps, as a run
+    /// does for its time-series rows (202 = 2 x 101: about one row per time unit of the
+    /// study's presets); a multiple of --chunk is used.
+    #[arg(long, default_value_t = 202, value_parser = clap::value_parser!(u64).range(1..))]
+    pub sync_every: u64,
     /// Threads per rank.
     #[arg(long, default_value_t = 1, value_parser = at_least_one)]
     pub threads: usize,

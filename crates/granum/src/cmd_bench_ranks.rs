@@ -110,11 +110,18 @@ fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
     let mut engine = Engine::from_state(ranks, cfg, state, species, walls)?;
     let t0 = Instant::now();
     let mut left = a.steps;
+    let mut since_sync = 0;
     while left > 0 {
         let k = left.min(a.chunk);
         engine.run(k)?;
         left -= k;
+        since_sync += k;
+        if since_sync >= a.sync_every {
+            engine.sync()?;
+            since_sync = 0;
+        }
     }
+    engine.sync()?;
     let secs = t0.elapsed().as_secs_f64();
     let digest = state_digest(&engine.state());
     let counts = match &engine {

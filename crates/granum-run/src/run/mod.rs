@@ -186,7 +186,7 @@ pub fn run_cell(
                         "starting from {} (stage {}, {} particles)",
                         f.display(),
                         run.stage.name(),
-                        run.sim.particles().len()
+                        run.sim.particle_count()
                     ));
                 }
                 run
@@ -248,7 +248,7 @@ pub fn run_cell(
             n = n.min(limit.saturating_sub(stage_steps_taken).max(1));
         }
         let stage_now = run.stage;
-        let np = run.sim.particles().len() as f64;
+        let np = run.sim.particle_count() as f64;
         let t_engine = Instant::now();
         let list0 = run.list_work();
         let mut progress = run.advance(n)?;
@@ -281,6 +281,17 @@ pub fn run_cell(
         book.particle_steps += taken as f64 * np;
         chunk_steps += taken;
         let now = run.sim.step_count();
+        // what follows reads the whole cell where a row, a sample, a
+        // snapshot or a checkpoint is due: on several ranks every rank
+        // gathers it here, whichever of them writes
+        let reads = matches!(progress, Progress::StageDone { .. })
+            || now % ts_every == 0
+            || now % ck_every == 0
+            || now % snap_every == 0
+            || (run.stage == Stage::Shear && sample_every != u64::MAX && now % sample_every == 0);
+        if reads {
+            run.sim.sync()?;
+        }
         let spent = |ph: &mut Option<&mut PhaseTimes>,
                      what: fn(&mut StagePhases) -> &mut f64,
                      t: Instant| {
@@ -295,7 +306,7 @@ pub fn run_cell(
                     settled,
                     end_time: run.last_stage_end.0,
                     steps: run.last_stage_end.1,
-                    particles: run.sim.particles().len(),
+                    particles: run.sim.particle_count(),
                 });
                 let t = Instant::now();
                 if finished != Stage::Shear && writes {
@@ -401,7 +412,7 @@ pub fn run_cell(
                     stage_target: target,
                     particle_steps_per_s: rate,
                     eta_s: eta,
-                    particles: run.sim.particles().len(),
+                    particles: run.sim.particle_count(),
                 });
                 last_report = Some((Instant::now(), run.stage));
                 chunk_t0 = Instant::now();
@@ -413,6 +424,7 @@ pub fn run_cell(
             .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed));
         // a signal reaches the ranks at different times: they stop together
         if run.stage != Stage::Done && ranks.any(cancelled)? {
+            run.sim.sync()?;
             // stopped from outside: keep everything up to this step
             if writes {
                 write_checkpoint_rotating(
@@ -429,6 +441,7 @@ pub fn run_cell(
         }
     }
     book.wall_seconds = wall_before + t_start.elapsed().as_secs_f64();
+    run.sim.sync()?;
     let obs = run.observables();
     let state = run.sim.state();
     let summary = RunSummary {
