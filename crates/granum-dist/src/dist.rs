@@ -20,10 +20,16 @@
 //!    states and springs only, and each particle's sum runs over its
 //!    partners in id order. Ghosts' forces are incomplete and thrown away.
 //!
-//! The ghost depth is the skin plus the largest diameter: every Verlet
-//! candidate of a rank's particle (centres closer than r_a + r_b + skin at
-//! the build) is then in its list, and no particle changes rank between
-//! builds.
+//! The ghost depth is the skin plus the largest diameter plus a margin m
+//! (another largest diameter): every Verlet candidate of a rank's particle
+//! (centres closer than r_a + r_b + skin at a list build) is then on the
+//! rank as long as no two particles have moved, since the particles last
+//! changed rank, by more than m together. A stale list is therefore rebuilt
+//! in place on every rank while the two largest displacements since the
+//! last move of particles add up to less than m (the same test as the
+//! Verlet list's, one level up), and particles change rank only when they
+//! do: in the study's shear stage the list is rebuilt every ~50 steps, the
+//! particles moved far less often.
 
 use crate::comm::{Comm, CommError};
 use crate::slabs::Slabs;
@@ -97,6 +103,11 @@ pub struct DistSim {
     /// the others at the next exchange.
     failed: Option<DemError>,
     migrations: u64,
+    /// The margin m of the ghost depth.
+    margin: f64,
+    /// This rank's particles' positions when they last changed rank
+    /// (storage order, which in-place list builds keep).
+    x_moved: Vec<DVec3>,
     /// Wall seconds in the per-step exchange (waiting for the slowest rank
     /// included) and in migrations.
     seconds: (f64, f64),
@@ -122,7 +133,8 @@ impl DistSim {
         let rank = comm.rank();
         let coords: Vec<f64> = state.particles.pos.iter().map(|x| x[axis]).collect();
         let slabs = Slabs::balanced(&cfg.domain, axis, comm.size(), &coords);
-        let depth = cfg.skin + 2.0 * state.particles.max_radius();
+        let margin = 2.0 * state.particles.max_radius();
+        let depth = cfg.skin + 2.0 * state.particles.max_radius() + margin;
         cfg.spatial_sort = false;
         let dem = |source| DistError::Dem { rank, source };
         let empty = SimState {
@@ -142,6 +154,8 @@ impl DistSim {
             recv: Vec::new(),
             failed: None,
             migrations: 0,
+            margin,
+            x_moved: Vec::new(),
             seconds: (0.0, 0.0),
         };
         // every rank holds the whole state: each takes its particles, and
@@ -281,8 +295,12 @@ impl DistSim {
             let t1 = std::time::Instant::now();
             self.seconds.0 += (t1 - t0).as_secs_f64();
             if stale {
-                self.migrate()?;
-                self.seconds.1 += t1.elapsed().as_secs_f64();
+                if self.must_migrate()? {
+                    self.migrate()?;
+                    self.seconds.1 += t1.elapsed().as_secs_f64();
+                } else {
+                    self.local.rebuild_list();
+                }
             }
             if let Err(e) = self.local.end_step(left == 0) {
                 self.failed = Some(e);
@@ -394,6 +412,22 @@ impl DistSim {
             return Err(e);
         }
         Ok(stale)
+    }
+
+    /// Whether particles must change rank before the list is rebuilt: the
+    /// two largest displacements since they last did (over all ranks) add
+    /// up to the margin, less 1e-9 of it for rounding (collective).
+    fn must_migrate(&self) -> Result<bool, DistError> {
+        let p = self.local.particles();
+        let img = self.local.config().domain.image();
+        let mut mine = Displacements::default();
+        for (k, x0) in self.x_moved.iter().enumerate() {
+            let d = img.apply(p.pos[k] - *x0).length_squared();
+            mine.nan |= d.is_nan();
+            mine.push(d);
+        }
+        let all = self.statuses(None, mine)?;
+        Ok(all.nan || all.sum() >= self.margin * (1.0 - 1e-9))
     }
 
     /// Every rank's displacements relative to the centre of the bounding
@@ -602,7 +636,9 @@ impl DistSim {
         let owned = Some(self.n_owned);
         self.local
             .replace_state(state, owned)
-            .map_err(|source| DistError::Dem { rank, source })
+            .map_err(|source| DistError::Dem { rank, source })?;
+        self.x_moved = self.local.particles().pos[..self.n_owned].to_vec();
+        Ok(())
     }
 
     /// The whole cell's state, on every rank (collective): every particle

@@ -105,6 +105,14 @@ impl Simulation {
         self.step_end(keep_couples)
     }
 
+    /// Rebuilds the Verlet list in place (the particles keep their storage
+    /// order when the spatial sort is off, as on a distributed rank).
+    pub fn rebuild_list(&mut self) {
+        let t0 = std::time::Instant::now();
+        self.rebuild();
+        self.timings.neighbor += t0.elapsed().as_secs_f64();
+    }
+
     /// Whether the forces of the current state have been evaluated.
     pub fn forces_ready(&self) -> bool {
         self.forces_ready
