@@ -124,6 +124,8 @@ impl Default for RunOptions<'_> {
 
 /// How `run_cell` returned.
 #[derive(Debug, Clone, PartialEq)]
+// returned once per run: its size does not matter
+#[allow(clippy::large_enum_variant)]
 pub enum RunOutcome {
     /// Every stage is done; the summary as written to run.json.
     Finished(RunSummary),
