@@ -1,6 +1,6 @@
 //! The transport: what a rank needs from its peers. One collective, the
 //! all-to-all of byte messages, carries everything the decomposition sends;
-//! the in-process ranks ([`crate::local`]) and MPI ([`crate::mpi_comm`],
+//! the in-process ranks ([`crate::local`]) and MPI (`mpi_comm`,
 //! feature `mpi`) implement it.
 
 /// A failure of the transport itself (a peer that is gone).

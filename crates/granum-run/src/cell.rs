@@ -394,7 +394,7 @@ impl CellRun {
     /// The steps go to the engine in runs that end at the next multiple of
     /// `check_every` (where the stage's tests are made), at the end of the
     /// shear or after `max_steps`, whichever comes first: one
-    /// [`Simulation::run`] per run, not one per step, so that the steps
+    /// [`Engine::run`] per run, not one per step, so that the steps
     /// stay inside the thread pool and only a run's last step stores the
     /// contacts' couples. The results are those of stepping one by one.
     pub fn advance(&mut self, max_steps: u64) -> Result<Progress, DemError> {

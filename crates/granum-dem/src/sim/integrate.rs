@@ -2,8 +2,8 @@
 //! the periodic wrap, and the displacement test that decides whether the
 //! Verlet list must be rebuilt before the forces.
 
+use super::displacements::Displacements;
 use super::parallel::{chunk_len, chunks_reduce, Shared, PARTICLE_CHUNK};
-use super::split::Displacements;
 use super::store::Simulation;
 use crate::domain::Domain;
 use crate::particles::{Kind, Particles};

@@ -31,6 +31,7 @@
 //!
 //! The code is split by job, each module using only those listed before it:
 //! - `parallel`: work-item sizes, the chunked parallel loop, shared slices;
+//! - `displacements`: the two largest displacements the list test reads;
 //! - `config`: [`SimConfig`] and the choice of pair kernel;
 //! - `kernel`: the contact law on one pair or one particle-wall contact;
 //! - `lanes`: the lane driver of the pair kernel;
@@ -48,6 +49,7 @@ mod buffers;
 mod check;
 mod config;
 mod contacts;
+mod displacements;
 mod forces;
 mod integrate;
 mod kernel;
@@ -60,7 +62,8 @@ mod store;
 
 pub use config::{KernelKind, SimConfig};
 pub use contacts::{ContactPartner, ContactView};
-pub use split::{list_stale, Displacements};
+pub use displacements::Displacements;
+pub use split::list_stale;
 pub use store::{Simulation, Timings};
 
 use crate::error::DemError;

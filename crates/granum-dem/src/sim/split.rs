@@ -20,53 +20,12 @@
 //! particles' states and springs, and each particle's sum runs in the
 //! order of its partners' ids.
 
+use super::displacements::Displacements;
 use super::store::Simulation;
 use crate::error::DemError;
 use crate::state::SimState;
 use glam::DVec3;
 use std::ops::Range;
-
-/// The two largest of a set of squared displacements since the last list
-/// build (0 where there are fewer). They are the same values whatever the
-/// order in which the set is visited or split, so merging parts in any
-/// order gives the same bits.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Displacements {
-    /// The largest squared displacement.
-    pub d1: f64,
-    /// The second largest.
-    pub d2: f64,
-    /// Some squared displacement was NaN (it is in neither d1 nor d2).
-    pub nan: bool,
-}
-
-impl Displacements {
-    /// Adds one squared displacement.
-    #[inline(always)]
-    pub fn push(&mut self, d: f64) {
-        if d > self.d2 {
-            if d > self.d1 {
-                self.d2 = self.d1;
-                self.d1 = d;
-            } else {
-                self.d2 = d;
-            }
-        }
-    }
-
-    /// The two largest of both sets.
-    pub fn merge(mut self, o: Displacements) -> Displacements {
-        self.push(o.d1);
-        self.push(o.d2);
-        self.nan |= o.nan;
-        self
-    }
-
-    /// The sum of the two displacements (not squared).
-    pub fn sum(&self) -> f64 {
-        self.d1.sqrt() + self.d2.sqrt()
-    }
-}
 
 /// Whether a Verlet list of the given skin may miss a pair, from the
 /// displacements of all particles since its build (docs/physics.md §2.1):

@@ -98,8 +98,8 @@ pub struct Simulation {
     /// every particle is this simulation's.
     pub(super) owned: Option<usize>,
     /// The displacements since the list build found by the last opening
-    /// drift (see [`super::split::Displacements`]).
-    pub(super) last_top: super::split::Displacements,
+    /// drift (see [`super::displacements::Displacements`]).
+    pub(super) last_top: super::displacements::Displacements,
 }
 
 /// The slots of the previous list.
