@@ -34,18 +34,20 @@ fn digests(dir: &Path, ranks: usize, stop_after: Option<u64>) -> Vec<Option<Stri
     })
 }
 
-#[test]
-fn every_stage_on_several_ranks_gives_the_one_process_digest() {
-    let one_dir = tempfile::tempdir().unwrap();
-    let RunOutcome::Finished(one) = run_cell(
-        one_dir.path(),
-        &smoke(),
-        &mut NoSampler,
-        RunOptions::default(),
-    )
-    .unwrap() else {
+/// The run on one process: its directory and summary.
+fn one_process() -> (tempfile::TempDir, granum_run::run::RunSummary) {
+    let dir = tempfile::tempdir().unwrap();
+    let RunOutcome::Finished(one) =
+        run_cell(dir.path(), &smoke(), &mut NoSampler, RunOptions::default()).unwrap()
+    else {
         panic!("one process did not finish")
     };
+    (dir, one)
+}
+
+#[test]
+fn every_stage_on_several_ranks_gives_the_one_process_digest() {
+    let (one_dir, one) = one_process();
     for ranks in [2, 3] {
         let dir = tempfile::tempdir().unwrap();
         let got = digests(dir.path(), ranks, None);
@@ -68,16 +70,7 @@ fn every_stage_on_several_ranks_gives_the_one_process_digest() {
 
 #[test]
 fn a_run_stopped_on_two_ranks_resumes_on_three_and_on_one() {
-    let one_dir = tempfile::tempdir().unwrap();
-    let RunOutcome::Finished(one) = run_cell(
-        one_dir.path(),
-        &smoke(),
-        &mut NoSampler,
-        RunOptions::default(),
-    )
-    .unwrap() else {
-        panic!("one process did not finish")
-    };
+    let (_one_dir, one) = one_process();
     // stopped inside the fill, then inside the shear
     let dir = tempfile::tempdir().unwrap();
     assert_eq!(digests(dir.path(), 2, Some(3)), vec![None, None]);

@@ -326,17 +326,16 @@ pub fn run_cell(
                 }
                 spent(&mut opts.phases, |e| &mut e.timeseries, t);
                 let t = Instant::now();
-                if writes {
-                    write_checkpoint_rotating(
-                        dir,
-                        &run,
-                        &mut book,
-                        &resolved,
-                        sampler,
-                        wall_before,
-                        t_start,
-                    )?;
-                }
+                write_checkpoint_rotating(
+                    writes,
+                    dir,
+                    &run,
+                    &mut book,
+                    &resolved,
+                    sampler,
+                    wall_before,
+                    t_start,
+                )?;
                 spent(&mut opts.phases, |e| &mut e.checkpoints, t);
                 checkpoints += 1;
                 if opts.until == Some(finished) {
@@ -368,17 +367,16 @@ pub fn run_cell(
                 }
                 if now % ck_every == 0 {
                     let t = Instant::now();
-                    if writes {
-                        write_checkpoint_rotating(
-                            dir,
-                            &run,
-                            &mut book,
-                            &resolved,
-                            sampler,
-                            wall_before,
-                            t_start,
-                        )?;
-                    }
+                    write_checkpoint_rotating(
+                        writes,
+                        dir,
+                        &run,
+                        &mut book,
+                        &resolved,
+                        sampler,
+                        wall_before,
+                        t_start,
+                    )?;
                     spent(&mut opts.phases, |e| &mut e.checkpoints, t);
                     if let Some(ph) = opts.phases.as_deref_mut() {
                         ph.current(stage_now).n_checkpoints += 1;
@@ -428,17 +426,16 @@ pub fn run_cell(
         if run.stage != Stage::Done && ranks.any(cancelled)? {
             run.sim.sync()?;
             // stopped from outside: keep everything up to this step
-            if writes {
-                write_checkpoint_rotating(
-                    dir,
-                    &run,
-                    &mut book,
-                    &resolved,
-                    sampler,
-                    wall_before,
-                    t_start,
-                )?;
-            }
+            write_checkpoint_rotating(
+                writes,
+                dir,
+                &run,
+                &mut book,
+                &resolved,
+                sampler,
+                wall_before,
+                t_start,
+            )?;
             return Ok(RunOutcome::Interrupted);
         }
     }

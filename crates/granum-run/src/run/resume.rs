@@ -87,7 +87,11 @@ pub(super) fn write_checkpoint(
     Ok(())
 }
 
+/// Writes `dir`'s checkpoint by rotation, where `writes` (rank 0 of
+/// several; the others only keep the wall time).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn write_checkpoint_rotating(
+    writes: bool,
     dir: &Path,
     run: &CellRun,
     book: &mut Bookkeeping,
@@ -97,6 +101,10 @@ pub(super) fn write_checkpoint_rotating(
     t_start: Instant,
 ) -> Result<(), RunError> {
     book.wall_seconds = wall_before + t_start.elapsed().as_secs_f64();
+    // on several ranks only rank 0 writes
+    if !writes {
+        return Ok(());
+    }
     // new file first (atomic), then rotate: at every instant at least one
     // complete checkpoint exists under one of the three names
     let rd = RunDir::new(dir);
