@@ -78,6 +78,18 @@ impl DistCell {
         // every rank (so that all fail alike, before any collective)
         let limit = granum_dem::Simulation::validate(&cfg, &state.particles, &species, &walls)?;
         let (time, step) = (state.time, state.step);
+        // every rank read its state itself (a checkpoint, a stage change):
+        // all must hold the same one, or their slabs would not fit together
+        let mine = fingerprint(&state);
+        let all = comm
+            .all_gather(&mine.to_le_bytes())
+            .map_err(DistError::from)?;
+        if let Some(r) = all.iter().position(|b| b[..] != mine.to_le_bytes()[..]) {
+            return Err(DemError::Distributed(format!(
+                "rank {r} holds another state than rank {} (a stale copy of the run directory?)",
+                comm.rank()
+            )));
+        }
         let sim = DistSim::new(comm, cfg.clone(), state, species.clone(), walls.clone(), 1)?;
         let mut c = DistCell {
             sim,
@@ -327,6 +339,28 @@ impl DistCell {
         self.particles = parts;
         Ok(())
     }
+}
+
+/// A 64-bit FNV-1a hash of a state's time, step, and every particle's id and
+/// position bits (enough to tell two ranks' copies apart).
+fn fingerprint(s: &SimState) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    let mut eat = |v: u64| {
+        for b in v.to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x100000001b3);
+        }
+    };
+    eat(s.time.to_bits());
+    eat(s.step);
+    eat(s.particles.len() as u64);
+    for (id, x) in s.particles.id.iter().zip(&s.particles.pos) {
+        eat(u64::from(*id));
+        eat(x.x.to_bits());
+        eat(x.y.to_bits());
+        eat(x.z.to_bits());
+    }
+    h
 }
 
 /// A contact on the wire: ids instead of indices.

@@ -131,6 +131,18 @@ impl DistSim {
         axis: usize,
     ) -> Result<Self, DistError> {
         let rank = comm.rank();
+        // particles are sent, found and ordered by id: ids must be unique
+        let mut ids = state.particles.id.clone();
+        ids.sort_unstable();
+        if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
+            return Err(DistError::Dem {
+                rank,
+                source: DemError::InvalidSetup(format!(
+                    "particle id {} is used twice: a cell split over ranks needs unique ids",
+                    w[0]
+                )),
+            });
+        }
         let coords: Vec<f64> = state.particles.pos.iter().map(|x| x[axis]).collect();
         let slabs = Slabs::balanced(&cfg.domain, axis, comm.size(), &coords);
         let margin = 2.0 * state.particles.max_radius();
@@ -415,14 +427,20 @@ impl DistSim {
     }
 
     /// Whether particles must change rank before the list is rebuilt: the
-    /// two largest displacements since they last did (over all ranks) add
-    /// up to the margin, less 1e-9 of it for rounding (collective).
+    /// two largest displacements along the slabs' axis since they last did
+    /// (over all ranks) add up to the margin, less 1e-9 of it for rounding
+    /// (collective). Along the axis only: a ghost is chosen by its distance
+    /// to the slab along it, and a pair closer than the list's cutoff is
+    /// closer along it too, so a candidate of a rank's particle is that
+    /// rank's ghost while the two displacements along the axis stay below
+    /// the margin (a pour falling along z migrates no more than a shear).
     fn must_migrate(&self) -> Result<bool, DistError> {
         let p = self.local.particles();
         let img = self.local.config().domain.image();
+        let axis = self.slabs.axis;
         let mut mine = Displacements::default();
         for (k, x0) in self.x_moved.iter().enumerate() {
-            let d = img.apply(p.pos[k] - *x0).length_squared();
+            let d = img.apply(p.pos[k] - *x0)[axis].powi(2);
             mine.nan |= d.is_nan();
             mine.push(d);
         }
@@ -559,7 +577,14 @@ impl DistSim {
             }
         }
         let header = (st.time, st.step, st.forces_ready);
-        self.load(header, owned, ghosts, &src, pairs, walls)?;
+        // a rank whose new set fails its checks tells the others, which
+        // would otherwise wait for it at the next step
+        let failed = match self.load(header, owned, ghosts, &src, pairs, walls) {
+            Ok(()) => None,
+            Err(DistError::Dem { source, .. }) => Some(source),
+            Err(e) => return Err(e),
+        };
+        self.statuses(failed, Displacements::default())?;
         self.send = self.near_other_slabs();
         self.migrations += 1;
         Ok(())

@@ -30,15 +30,15 @@ impl MpiComm {
     }
 }
 
-fn offsets(counts: &[Count]) -> Vec<Count> {
-    counts
-        .iter()
-        .scan(0, |at, &c| {
-            let here = *at;
-            *at += c;
-            Some(here)
-        })
-        .collect()
+/// Each block's offset, None where the total exceeds MPI's count range.
+fn offsets(counts: &[Count]) -> Option<Vec<Count>> {
+    let mut at: Count = 0;
+    let mut out = Vec::with_capacity(counts.len());
+    for &c in counts {
+        out.push(at);
+        at = at.checked_add(c)?;
+    }
+    Some(out)
 }
 
 impl Comm for MpiComm {
@@ -68,7 +68,12 @@ impl Comm for MpiComm {
         let send: Vec<u8> = out.concat();
         let total: usize = recv_counts.iter().map(|&c| c as usize).sum();
         let mut recv = vec![0u8; total];
-        let (sd, rd) = (offsets(&send_counts), offsets(&recv_counts));
+        let total_err = || CommError {
+            rank: self.rank(),
+            message: "the messages of one exchange exceed MPI's count range (2 GiB)".into(),
+        };
+        let sd = offsets(&send_counts).ok_or_else(total_err)?;
+        let rd = offsets(&recv_counts).ok_or_else(total_err)?;
         {
             let part = Partition::new(&send[..], &send_counts[..], &sd[..]);
             let mut part_mut = PartitionMut::new(&mut recv[..], &recv_counts[..], &rd[..]);

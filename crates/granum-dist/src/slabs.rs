@@ -62,16 +62,10 @@ impl Slabs {
     }
 
     /// `x` along the axis, moved by whole periods into `[cuts[0], cuts[0] + len)`.
+    /// (A non-finite `x` stays non-finite; [`Self::owner`] then says rank 0.)
     fn unwrap(&self, x: f64) -> f64 {
         let c0 = self.cuts[0];
-        let mut u = x;
-        while u < c0 {
-            u += self.len;
-        }
-        while u >= c0 + self.len {
-            u -= self.len;
-        }
-        u
+        c0 + (x - c0).rem_euclid(self.len)
     }
 
     /// The rank whose slab holds position `x`.

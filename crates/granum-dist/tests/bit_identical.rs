@@ -10,7 +10,7 @@
 //! process; every configuration continues from that state.
 
 use granum_dem::*;
-use granum_dist::{DistCell, DistSim, LocalComm};
+use granum_dist::{Comm, DistCell, DistSim, LocalComm};
 
 const N_SIDE: usize = 10;
 const SPACING: f64 = 1.12;
@@ -272,5 +272,39 @@ fn the_gathered_cell_reads_as_one_process() {
         assert!(got == want, "rank {r}: the contacts differ");
         assert_eq!(diag, want_diag, "rank {r}: the diagnostics differ");
         assert!(state == want_state, "rank {r}: the state differs");
+    }
+}
+
+#[test]
+fn repeated_ids_and_ranks_with_other_states_are_refused() {
+    let start = settled();
+    // two particles with one id
+    let mut twice = start.clone();
+    twice.particles.id[1] = twice.particles.id[0];
+    let out = LocalComm::run(2, |c| {
+        let (cfg, _, species, walls) = setup(1);
+        DistSim::new(std::rc::Rc::new(c), cfg, twice.clone(), species, walls, 1)
+            .err()
+            .map(|e| e.to_string())
+    });
+    for m in out {
+        assert!(m.is_some_and(|m| m.contains("used twice")));
+    }
+    // rank 1 read another state than rank 0
+    let out = LocalComm::run(2, |c| {
+        let (cfg, _, species, walls) = setup(1);
+        let mut s = start.clone();
+        if c.rank() == 1 {
+            s.particles.pos[5].x += 1e-12;
+        }
+        DistCell::from_state(std::rc::Rc::new(c), cfg, s, species, walls)
+            .err()
+            .map(|e| e.to_string())
+    });
+    for m in out {
+        assert!(
+            m.is_some_and(|m| m.contains("another state")),
+            "every rank refuses"
+        );
     }
 }
