@@ -101,18 +101,6 @@ impl Simulation {
         self.last_top
     }
 
-    /// The two largest squared displacements since the last list build of
-    /// the particles in `range` (storage indices).
-    pub fn displacements(&self, range: Range<usize>) -> Displacements {
-        let mut t = Displacements::default();
-        for k in range {
-            let d = self.displacement(k).length_squared();
-            t.nan |= d.is_nan();
-            t.push(d);
-        }
-        t
-    }
-
     /// The bounding box (low, high corners) of the displacements since the
     /// last list build of the particles in `range`.
     pub fn displacement_bounds(&self, range: Range<usize>) -> (DVec3, DVec3) {
@@ -126,7 +114,9 @@ impl Simulation {
         (lo, hi)
     }
 
-    /// As [`Self::displacements`], relative to the displacement `c`.
+    /// The two largest squared displacements since the last list build of
+    /// the particles in `range` (storage indices), relative to the
+    /// displacement `c`.
     pub fn shifted_displacements(&self, range: Range<usize>, c: DVec3) -> Displacements {
         let mut t = Displacements::default();
         for k in range {
