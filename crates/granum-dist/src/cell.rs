@@ -175,6 +175,12 @@ impl DistCell {
         (if mean > 0.0 { max / mean } else { 1.0 }, b)
     }
 
+    /// Whether the slabs are cut again by the ranks' speed
+    /// ([`DistSim::set_time_balance`]; off by default; the same on every rank).
+    pub fn set_time_balance(&mut self, balance: Option<crate::TimeBalance>) {
+        self.sim.set_time_balance(balance);
+    }
+
     /// The distributed simulation underneath.
     pub fn dist(&self) -> &DistSim {
         &self.sim
@@ -300,8 +306,7 @@ impl DistCell {
         w.0.extend_from_slice(&body.0);
         let all = self.sim.comm().all_gather(&w.0)?;
         let mut parts = Particles::new();
-        // contacts keyed by ids for now: (is wall, P id, I id or wall)
-        let mut keyed: Vec<((bool, u32, u32), Rec)> = Vec::new();
+        let mut recs: Vec<Rec> = Vec::new();
         for b in &all {
             let mut r = Reader::new(b);
             self.time = r.f64();
@@ -310,30 +315,44 @@ impl DistCell {
                 r.particle(&mut parts);
             }
             for _ in 0..r.u32() {
-                let rec = get_contact(&mut r);
-                keyed.push(((rec.wall, rec.p, rec.other), rec));
+                recs.push(get_contact(&mut r));
             }
         }
         let mut order: Vec<usize> = (0..parts.len()).collect();
         order.sort_by_key(|&k| parts.id[k]);
         parts.permute(&order);
-        keyed.sort_by_key(|c| c.0);
-        let index = |id: u32| -> usize {
-            parts
-                .id
-                .binary_search(&id)
-                .expect("every contact's particle is some rank's")
+        // each id's index in id order (ids are unique: checked at the split)
+        let top = parts.id.last().map_or(0, |&i| i as usize + 1);
+        let mut index = vec![u32::MAX; top];
+        for (k, &id) in parts.id.iter().enumerate() {
+            index[id as usize] = k as u32;
+        }
+        let at = |id: u32| -> usize {
+            let k = index[id as usize];
+            assert!(k != u32::MAX, "every contact's particle is some rank's");
+            k as usize
         };
-        self.contacts = keyed
-            .into_iter()
-            .map(|(_, r)| ContactView {
-                p: index(r.p),
-                partner: if r.wall {
-                    ContactPartner::Wall(r.other as usize)
-                } else {
-                    ContactPartner::Particle(index(r.other))
-                },
-                ..r.view
+        // one process's order: pairs by the ids of P and I, then wall
+        // contacts by particle id and wall (sorting keys, not the records)
+        let mut keys: Vec<((bool, u32, u32), u32)> = recs
+            .iter()
+            .enumerate()
+            .map(|(k, r)| ((r.wall, r.p, r.other), k as u32))
+            .collect();
+        keys.sort_unstable();
+        self.contacts = keys
+            .iter()
+            .map(|&(_, k)| {
+                let r = &recs[k as usize];
+                ContactView {
+                    p: at(r.p),
+                    partner: if r.wall {
+                        ContactPartner::Wall(r.other as usize)
+                    } else {
+                        ContactPartner::Particle(at(r.other))
+                    },
+                    ..r.view
+                }
             })
             .collect();
         self.particles = parts;

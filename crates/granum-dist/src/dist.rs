@@ -84,7 +84,8 @@ pub struct DistCounts {
     pub owned: usize,
     /// Ghost copies this rank holds.
     pub ghosts: usize,
-    /// Bytes this rank sent per step in the ghost refresh (to other ranks).
+    /// Bytes this rank sends per step in the ghost refresh (to other
+    /// ranks): the ghosts the Verlet lists hold, as of the last list build.
     pub refresh_bytes: usize,
 }
 
@@ -99,6 +100,11 @@ pub struct DistSim {
     send: Vec<Vec<u32>>,
     /// Per rank: local indices of the ghosts it owns, in the order it sends them.
     recv: Vec<Vec<u32>>,
+    /// The parts of `send` and `recv` that the Verlet list holds: the
+    /// ghosts refreshed at every step (all are refreshed before a list
+    /// build).
+    active_send: Vec<Vec<u32>>,
+    active_recv: Vec<Vec<u32>>,
     /// An error of this rank's last [`Simulation::end_step`], reported to
     /// the others at the next exchange.
     failed: Option<DemError>,
@@ -111,6 +117,38 @@ pub struct DistSim {
     /// Wall seconds in the per-step exchange (waiting for the slowest rank
     /// included) and in migrations.
     seconds: (f64, f64),
+    /// Re-cut the slabs by the ranks' measured speed ([`Self::set_time_balance`]).
+    time_balance: Option<TimeBalance>,
+    /// Factor on this rank's compute seconds as reported to the others
+    /// (tests: a rank made to look slow).
+    busy_factor: f64,
+    /// This rank's compute seconds (forces, drift, list builds, checks) and
+    /// step when the slabs were last cut.
+    window: (f64, u64),
+    /// Every rank's compute seconds since the slabs were last cut, from
+    /// the last exchange's statuses.
+    peers_busy: Vec<f64>,
+    /// Times the slabs were cut again by speed.
+    rebalances: u64,
+}
+
+/// When the slabs are cut again by the ranks' measured speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeBalance {
+    /// Steps since the last cut, at least (a cut migrates particles: on the
+    /// paper cell one costs about 50 steps).
+    pub window: u64,
+    /// The slowest rank's compute time over the mean at which to cut.
+    pub threshold: f64,
+}
+
+impl Default for TimeBalance {
+    fn default() -> Self {
+        TimeBalance {
+            window: 500,
+            threshold: 1.05,
+        }
+    }
 }
 
 /// Bytes of one ghost's refresh: position, velocity, angular velocity.
@@ -164,11 +202,18 @@ impl DistSim {
             n_owned: 0,
             send: Vec::new(),
             recv: Vec::new(),
+            active_send: Vec::new(),
+            active_recv: Vec::new(),
             failed: None,
             migrations: 0,
             margin,
             x_moved: Vec::new(),
             seconds: (0.0, 0.0),
+            time_balance: None,
+            busy_factor: 1.0,
+            window: (0.0, state.step),
+            peers_busy: Vec::new(),
+            rebalances: 0,
         };
         // every rank holds the whole state: each takes its particles, and
         // the ghosts it needs, without sending anything
@@ -209,6 +254,7 @@ impl DistSim {
         // the lists of what to send each step: this rank's particles near
         // another's slab, in id order (as that rank took them above)
         d.send = d.near_other_slabs();
+        d.activate()?;
         Ok(d)
     }
 
@@ -249,13 +295,61 @@ impl DistSim {
         self.migrations
     }
 
+    /// Times the slabs were cut again by the ranks' speed (each a migration).
+    pub fn rebalances(&self) -> u64 {
+        self.rebalances
+    }
+
+    /// With `Some`, the slabs are cut again at a list rebuild at least
+    /// `window` steps after the last cut when the slowest rank's compute
+    /// time since then exceeds the mean by `threshold`: each rank's width
+    /// then goes as its speed (width over time; the bed is uniform along
+    /// the slabs' axis), so that a rank on a slower or busier core holds
+    /// fewer particles. Off by default (the slabs stay cut by count until
+    /// particles migrate); every rank must set the same. A cut changes
+    /// which rank steps which particle, never a result: a particle's forces
+    /// are the same bits on any rank.
+    pub fn set_time_balance(&mut self, balance: Option<TimeBalance>) {
+        self.time_balance = balance;
+    }
+
+    /// Multiplies the compute seconds this rank reports for the balance by
+    /// `factor` (tests: a rank that looks slow, whatever the machine does).
+    #[doc(hidden)]
+    pub fn set_busy_factor(&mut self, factor: f64) {
+        self.busy_factor = factor;
+    }
+
+    /// This rank's compute seconds so far: forces, drift, list builds,
+    /// checks (not the exchange).
+    fn compute_seconds(&self) -> f64 {
+        let t = self.local.timings();
+        t.forces + t.integrate + t.neighbor + t.checks
+    }
+
+    /// New slabs when the ranks' compute times since the last cut are
+    /// uneven enough (see [`Self::set_time_balance`]); the same on every
+    /// rank (all read the same statuses).
+    fn rebalanced(&self) -> Option<Slabs> {
+        let b = self.time_balance?;
+        let steps = self.local.step_count().saturating_sub(self.window.1);
+        if steps < b.window {
+            return None;
+        }
+        // no slab narrower than the ghost depth or a quarter of its share
+        let least = self
+            .depth
+            .max(0.25 * self.slabs.len / self.comm.size() as f64);
+        self.slabs.by_speed(&self.peers_busy, b.threshold, least)
+    }
+
     /// This rank's counts.
     pub fn counts(&self) -> DistCounts {
         DistCounts {
             owned: self.n_owned,
             ghosts: self.local.particles().len() - self.n_owned,
             refresh_bytes: self
-                .send
+                .active_send
                 .iter()
                 .enumerate()
                 .filter(|&(r, _)| r != self.comm.rank())
@@ -307,12 +401,24 @@ impl DistSim {
             let t1 = std::time::Instant::now();
             self.seconds.0 += (t1 - t0).as_secs_f64();
             if stale {
-                if self.must_migrate()? {
+                if let Some(slabs) = self.rebalanced() {
+                    self.slabs = slabs;
+                    self.migrate()?;
+                    self.rebalances += 1;
+                    self.window = (self.compute_seconds(), self.local.step_count());
+                    self.seconds.1 += t1.elapsed().as_secs_f64();
+                } else if self.must_migrate()? {
                     self.migrate()?;
                     self.seconds.1 += t1.elapsed().as_secs_f64();
                 } else {
+                    let t2 = std::time::Instant::now();
+                    self.refresh_all()?;
+                    self.seconds.0 += t2.elapsed().as_secs_f64();
                     self.local.rebuild_list();
                 }
+                let t3 = std::time::Instant::now();
+                self.activate()?;
+                self.seconds.0 += t3.elapsed().as_secs_f64();
             }
             if let Err(e) = self.local.end_step(left == 0) {
                 self.failed = Some(e);
@@ -333,12 +439,12 @@ impl DistSim {
         mine: Displacements,
     ) -> Result<Displacements, DistError> {
         let mut w = Writer::new();
-        put_status(&mut w, &error, mine);
+        put_status(&mut w, &error, mine, 0.0);
         let all = self.comm.all_gather(&w.0)?;
         let mut merged = Displacements::default();
         for (r, b) in all.iter().enumerate() {
             let mut rd = Reader::new(b);
-            let (err, d) = get_status(&mut rd);
+            let (err, d, _) = get_status(&mut rd);
             if let Some(message) = err {
                 return Err(self.stop(r, message, error));
             }
@@ -361,14 +467,15 @@ impl DistSim {
     fn refresh(&mut self, error: Option<DemError>) -> Result<bool, DistError> {
         let me = self.comm.rank();
         let mine = self.local.last_displacements();
+        let busy = self.busy_factor * (self.compute_seconds() - self.window.0);
         let p = self.local.particles();
         let out: Vec<Vec<u8>> = self
-            .send
+            .active_send
             .iter()
             .enumerate()
             .map(|(r, idx)| {
                 let mut w = Writer(Vec::with_capacity(64 + idx.len() * REFRESH_BYTES));
-                put_status(&mut w, &error, mine);
+                put_status(&mut w, &error, mine, busy);
                 if r != me {
                     for &k in idx {
                         let k = k as usize;
@@ -383,16 +490,18 @@ impl DistSim {
         let back = self.comm.all_to_all(out)?;
         let mut merged = Displacements::default();
         let mut first_error = None;
+        self.peers_busy.resize(back.len(), 0.0);
         for (r, b) in back.iter().enumerate() {
             let mut rd = Reader::new(b);
-            let (err, d) = get_status(&mut rd);
+            let (err, d, busy) = get_status(&mut rd);
+            self.peers_busy[r] = busy;
             if let Some(m) = err {
                 first_error.get_or_insert((r, m));
                 continue;
             }
             merged = merged.merge(d);
             if r != me {
-                for &k in &self.recv[r] {
+                for &k in &self.active_recv[r] {
                     let (x, v, w) = (rd.vec3(), rd.vec3(), rd.vec3());
                     self.local.set_motion(k as usize, x, v, w);
                 }
@@ -424,6 +533,83 @@ impl DistSim {
             return Err(e);
         }
         Ok(stale)
+    }
+
+    /// Every ghost's position, velocity and angular velocity from its owner,
+    /// before a list build in place (collective; between builds only the
+    /// listed ghosts are refreshed).
+    fn refresh_all(&mut self) -> Result<(), DistError> {
+        let me = self.comm.rank();
+        let p = self.local.particles();
+        let out: Vec<Vec<u8>> = self
+            .send
+            .iter()
+            .enumerate()
+            .map(|(r, idx)| {
+                let mut w = Writer(Vec::with_capacity(idx.len() * REFRESH_BYTES));
+                if r != me {
+                    for &k in idx {
+                        let k = k as usize;
+                        w.vec3(p.pos[k]);
+                        w.vec3(p.vel[k]);
+                        w.vec3(p.omega[k]);
+                    }
+                }
+                w.0
+            })
+            .collect();
+        let back = self.comm.all_to_all(out)?;
+        for (r, b) in back.iter().enumerate() {
+            if r == me {
+                continue;
+            }
+            let mut rd = Reader::new(b);
+            for &k in &self.recv[r] {
+                let (x, v, w) = (rd.vec3(), rd.vec3(), rd.vec3());
+                self.local.set_motion(k as usize, x, v, w);
+            }
+        }
+        Ok(())
+    }
+
+    /// After a list build: tells each owner which of its ghosts here the
+    /// list holds (their places in its send order), and learns the same of
+    /// this rank's particles on the others (collective).
+    fn activate(&mut self) -> Result<(), DistError> {
+        let me = self.comm.rank();
+        let size = self.comm.size();
+        let listed = self.local.listed_from(self.n_owned);
+        let n_owned = self.n_owned;
+        let mut active_recv: Vec<Vec<u32>> = vec![Vec::new(); size];
+        let out: Vec<Vec<u8>> = (0..size)
+            .map(|r| {
+                let mut w = Writer::new();
+                if r != me {
+                    for (j, &k) in self.recv[r].iter().enumerate() {
+                        if listed[k as usize - n_owned] {
+                            w.u32(j as u32);
+                            active_recv[r].push(k);
+                        }
+                    }
+                }
+                w.0
+            })
+            .collect();
+        let back = self.comm.all_to_all(out)?;
+        self.active_send = back
+            .iter()
+            .enumerate()
+            .map(|(r, b)| {
+                let mut rd = Reader::new(b);
+                let mut v = Vec::with_capacity(b.len() / 4);
+                while !rd.done() {
+                    v.push(self.send[r][rd.u32() as usize]);
+                }
+                v
+            })
+            .collect();
+        self.active_recv = active_recv;
+        Ok(())
     }
 
     /// Whether particles must change rank before the list is rebuilt: the
@@ -729,7 +915,9 @@ impl DistSim {
     }
 }
 
-fn put_status(w: &mut Writer, error: &Option<DemError>, d: Displacements) {
+/// A rank's status: its error, if any, its particles' two largest
+/// displacements, and its compute seconds since the slabs were cut.
+fn put_status(w: &mut Writer, error: &Option<DemError>, d: Displacements, busy: f64) {
     match error {
         Some(e) => {
             w.u8(1);
@@ -740,14 +928,15 @@ fn put_status(w: &mut Writer, error: &Option<DemError>, d: Displacements) {
     w.f64(d.d1);
     w.f64(d.d2);
     w.u8(d.nan as u8);
+    w.f64(busy);
 }
 
-fn get_status(r: &mut Reader) -> (Option<String>, Displacements) {
+fn get_status(r: &mut Reader) -> (Option<String>, Displacements, f64) {
     let err = (r.u8() == 1).then(|| r.str());
     let d = Displacements {
         d1: r.f64(),
         d2: r.f64(),
         nan: r.u8() == 1,
     };
-    (err, d)
+    (err, d, r.f64())
 }

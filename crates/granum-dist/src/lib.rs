@@ -31,7 +31,7 @@ pub mod wire;
 
 pub use cell::DistCell;
 pub use comm::{Comm, CommError};
-pub use dist::{DistCounts, DistError, DistSim};
+pub use dist::{DistCounts, DistError, DistSim, TimeBalance};
 pub use local::LocalComm;
 #[cfg(feature = "mpi")]
 pub use mpi_comm::MpiComm;

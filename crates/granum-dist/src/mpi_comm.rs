@@ -85,4 +85,35 @@ impl Comm for MpiComm {
             .map(|(&c, &at)| recv[at as usize..(at + c) as usize].to_vec())
             .collect())
     }
+
+    /// `MPI_Allgather` of the sizes, `MPI_Allgatherv` of the bytes: each
+    /// rank's message crosses once, not once per destination as through
+    /// [`Comm::all_to_all`].
+    fn all_gather(&self, mine: &[u8]) -> Result<Vec<Vec<u8>>, CommError> {
+        let n = self.size();
+        let count = Count::try_from(mine.len()).map_err(|_| CommError {
+            rank: self.rank(),
+            message: format!(
+                "a message of {} bytes exceeds MPI's count range",
+                mine.len()
+            ),
+        })?;
+        let mut counts: Vec<Count> = vec![0; n];
+        self.world.all_gather_into(&count, &mut counts[..]);
+        let at = offsets(&counts).ok_or_else(|| CommError {
+            rank: self.rank(),
+            message: "the messages of one gather exceed MPI's count range (2 GiB)".into(),
+        })?;
+        let total: usize = counts.iter().map(|&c| c as usize).sum();
+        let mut recv = vec![0u8; total];
+        {
+            let mut part = PartitionMut::new(&mut recv[..], &counts[..], &at[..]);
+            self.world.all_gather_varcount_into(mine, &mut part);
+        }
+        Ok(counts
+            .iter()
+            .zip(&at)
+            .map(|(&c, &a)| recv[a as usize..(a + c) as usize].to_vec())
+            .collect())
+    }
 }

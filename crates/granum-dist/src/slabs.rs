@@ -94,6 +94,47 @@ impl Slabs {
     pub fn widths(&self) -> Vec<f64> {
         self.cuts.windows(2).map(|w| w[1] - w[0]).collect()
     }
+
+    /// New slabs for ranks that took `seconds` (by rank) over the same
+    /// steps, when the slowest took `threshold` times the mean or more:
+    /// each width goes as the rank's speed (width over seconds), the first
+    /// cut stays. `None` when balanced enough, when a time is not positive
+    /// and finite, or when a new slab would be narrower than `least`.
+    pub fn by_speed(&self, seconds: &[f64], threshold: f64, least: f64) -> Option<Slabs> {
+        let size = self.ranks();
+        if size < 2 || seconds.len() != size || seconds.iter().any(|&t| !(t > 0.0 && t.is_finite()))
+        {
+            return None;
+        }
+        let mean = seconds.iter().sum::<f64>() / size as f64;
+        let max = seconds.iter().copied().fold(0.0, f64::max);
+        if max < threshold * mean {
+            return None;
+        }
+        let speed: Vec<f64> = self
+            .widths()
+            .iter()
+            .zip(seconds)
+            .map(|(w, t)| w / t)
+            .collect();
+        let total: f64 = speed.iter().sum();
+        let widths: Vec<f64> = speed.iter().map(|v| self.len * v / total).collect();
+        if widths.iter().any(|&w| w < least) {
+            return None;
+        }
+        let mut cuts = Vec::with_capacity(size + 1);
+        cuts.push(self.cuts[0]);
+        for w in &widths[..size - 1] {
+            let last = *cuts.last().expect("one cut");
+            cuts.push(last + w);
+        }
+        cuts.push(self.cuts[0] + self.len);
+        Some(Slabs {
+            axis: self.axis,
+            cuts,
+            len: self.len,
+        })
+    }
 }
 
 #[cfg(test)]
@@ -110,6 +151,25 @@ mod tests {
 
     fn at(y: f64) -> DVec3 {
         DVec3::new(0.0, y, 0.0)
+    }
+
+    #[test]
+    fn slabs_cut_by_speed_give_a_slow_rank_less() {
+        let s = Slabs::balanced(&domain(), 1, 2, &[1.0, 2.0, 6.0, 7.0]);
+        let w = s.widths();
+        // rank 1 took 3x as long for the same steps: its width goes to 1/4
+        // of the period after widths w0 / 1 and w1 / 3 are normalized
+        let t = s.by_speed(&[1.0, 3.0], 1.05, 1.0).expect("uneven enough");
+        let (v0, v1) = (w[0] / 1.0, w[1] / 3.0);
+        let nw = t.widths();
+        assert!((nw[0] - 10.0 * v0 / (v0 + v1)).abs() < 1e-12, "{nw:?}");
+        assert!((nw[0] + nw[1] - 10.0).abs() < 1e-12);
+        assert_eq!(t.cuts[0], s.cuts[0]);
+        // within the threshold, not a number, or too narrow: no cut
+        assert!(s.by_speed(&[1.0, 1.04], 1.05, 1.0).is_none());
+        assert!(s.by_speed(&[1.0, f64::NAN], 1.05, 1.0).is_none());
+        assert!(s.by_speed(&[1.0, 0.0], 1.05, 1.0).is_none());
+        assert!(s.by_speed(&[1.0, 100.0], 1.05, 1.0).is_none());
     }
 
     #[test]

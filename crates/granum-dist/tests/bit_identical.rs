@@ -10,7 +10,7 @@
 //! process; every configuration continues from that state.
 
 use granum_dem::*;
-use granum_dist::{Comm, DistCell, DistSim, LocalComm};
+use granum_dist::{Comm, DistCell, DistSim, LocalComm, TimeBalance};
 
 const N_SIDE: usize = 10;
 const SPACING: f64 = 1.12;
@@ -165,6 +165,51 @@ fn ranks_and_threads_give_the_one_process_bits() {
                 assert!(counts.ghosts > 0);
                 assert!(*imbalance < 1.01, "balanced by count: {owned:?}");
             }
+        }
+    }
+}
+
+#[test]
+fn slabs_cut_again_by_speed_keep_the_one_process_bits() {
+    // rank 1 reports 1.5 times its compute time: every cut by speed
+    // narrows its slab, particles move to rank 0, and nothing else changes
+    let start = settled();
+    let (cfg, _, species, walls) = setup(1);
+    let mut one =
+        Simulation::from_state(cfg, start.clone(), species.clone(), walls.clone()).unwrap();
+    one.run(STEPS).unwrap();
+    let want = bits(&one.state());
+    for ranks in [2, 3] {
+        let out = LocalComm::run(ranks, |c| {
+            let (cfg, _, species, walls) = setup(1);
+            let slow = c.rank() == 1;
+            let mut d =
+                DistSim::new(std::rc::Rc::new(c), cfg, start.clone(), species, walls, 1).unwrap();
+            d.set_time_balance(Some(TimeBalance {
+                window: 200,
+                threshold: 1.05,
+            }));
+            if slow {
+                d.set_busy_factor(1.5);
+            }
+            d.run(STEPS).unwrap();
+            (
+                d.global_state().unwrap(),
+                d.rebalances(),
+                d.imbalance().unwrap(),
+            )
+        });
+        for (r, (state, rebalances, (_, owned))) in out.iter().enumerate() {
+            assert!(
+                bits(state) == want,
+                "{ranks} ranks cut by speed: rank {r}'s state differs"
+            );
+            assert!(*rebalances > 0, "the slabs were cut again");
+            let mean = owned.iter().sum::<usize>() as f64 / ranks as f64;
+            assert!(
+                (owned[1] as f64) < 0.9 * mean,
+                "the slow rank holds fewer particles: {owned:?}"
+            );
         }
     }
 }

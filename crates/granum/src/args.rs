@@ -487,6 +487,21 @@ pub struct RanksBenchArgs {
     /// Threads per rank.
     #[arg(long, default_value_t = 1, value_parser = at_least_one)]
     pub threads: usize,
+    /// How the slabs are balanced: `count` (by particle count, as a run
+    /// does) or `time` (by count, then again by the ranks' measured speed
+    /// at list rebuilds, at least 500 steps apart, when the slowest rank
+    /// took 5 % more than the mean).
+    #[arg(long, value_enum, default_value_t = BalanceArg::Count)]
+    pub balance: BalanceArg,
+}
+
+/// How `granum bench ranks` balances the slabs.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BalanceArg {
+    /// By particle count only.
+    Count,
+    /// By particle count, then by the ranks' measured speed.
+    Time,
 }
 
 /// `granum bench engine`.

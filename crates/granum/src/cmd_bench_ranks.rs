@@ -1,7 +1,7 @@
 //! `granum bench ranks`: one cell stepped on the ranks of an MPI launch (or
 //! on this process), timed, with the decomposition's counts and the digest.
 
-use crate::args::{DecompositionBenchArgs, RanksBenchArgs};
+use crate::args::{BalanceArg, DecompositionBenchArgs, RanksBenchArgs};
 use anyhow::{Context, Result};
 use granum_io::lammps::LammpsData;
 use granum_run::checkpoint::state_digest;
@@ -108,6 +108,9 @@ fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
     let n = state.particles.len();
     let (rank, size) = ranks.rank();
     let mut engine = Engine::from_state(ranks, cfg, state, species, walls)?;
+    if let Engine::Many(c) = &mut engine {
+        c.set_time_balance((a.balance == BalanceArg::Time).then(granum_dist::TimeBalance::default));
+    }
     let t0 = Instant::now();
     let mut left = a.steps;
     let mut since_sync = 0;
@@ -125,13 +128,39 @@ fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
     let secs = t0.elapsed().as_secs_f64();
     let digest = state_digest(&engine.state());
     let counts = match &engine {
-        Engine::Many(c) => Some((c.dist().all_counts()?, c.dist().migrations())),
+        Engine::Many(c) => Some((
+            c.dist().all_counts()?,
+            c.dist().migrations(),
+            c.dist().rebalances(),
+        )),
         Engine::One(_) => None,
     };
     let t = engine.timings();
     let (exchange, migrating) = match &engine {
         Engine::Many(c) => c.dist().exchange_seconds(),
         Engine::One(_) => (0.0, 0.0),
+    };
+    let rest = secs - t.forces - t.integrate - t.neighbor - exchange - t.checks;
+    let mine = [t.forces, t.integrate, t.neighbor, migrating, exchange, rest];
+    // every rank's breakdown, printed by rank 0 (a collective: all call it)
+    let breakdowns: Vec<[f64; 6]> = match &engine {
+        Engine::Many(c) => {
+            let bytes: Vec<u8> = mine.iter().flat_map(|v| v.to_le_bytes()).collect();
+            c.dist()
+                .comm()
+                .all_gather(&bytes)
+                .map_err(|e| anyhow::anyhow!("gathering the ranks' timings: {e}"))?
+                .iter()
+                .map(|b| {
+                    let mut v = [0.0; 6];
+                    for (i, c) in b.chunks_exact(8).take(6).enumerate() {
+                        v[i] = f64::from_le_bytes(c.try_into().expect("8 bytes"));
+                    }
+                    v
+                })
+                .collect()
+        }
+        Engine::One(_) => vec![mine],
     };
     if rank > 0 {
         return Ok(());
@@ -142,19 +171,17 @@ fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
         a.steps,
         (n as f64) * (a.steps as f64) / secs
     );
-    println!(
-        "  rank 0: forces {:.2} s, drift {:.2} s, list builds {:.2} s (migrations {migrating:.2} s of them), exchange {exchange:.2} s, rest {:.2} s",
-        t.forces,
-        t.integrate,
-        t.neighbor,
-        secs - t.forces - t.integrate - t.neighbor - exchange - t.checks
-    );
-    if let Some((c, migrations)) = counts {
+    for (r, [forces, drift, lists, migr, exch, rest]) in breakdowns.iter().enumerate() {
+        println!(
+            "  rank {r}: forces {forces:.2} s, drift {drift:.2} s, list builds {lists:.2} s (migrations {migr:.2} s of them), exchange {exch:.2} s, rest {rest:.2} s"
+        );
+    }
+    if let Some((c, migrations, rebalances)) = counts {
         let owned: Vec<usize> = c.iter().map(|c| c.owned).collect();
         let mean = n as f64 / size as f64;
         let max = owned.iter().copied().max().unwrap_or(0) as f64;
         println!(
-            "  owned per rank {owned:?} (imbalance {:.3}), ghosts {:?}, refresh bytes per step {:?}, {migrations} migrations",
+            "  owned per rank {owned:?} (imbalance {:.3}), ghosts {:?}, refresh bytes per step {:?}, {migrations} migrations ({rebalances} of them to cut the slabs by speed)",
             max / mean,
             c.iter().map(|c| c.ghosts).collect::<Vec<_>>(),
             c.iter().map(|c| c.refresh_bytes).collect::<Vec<_>>(),

@@ -72,6 +72,22 @@ impl Simulation {
         self.timings.neighbor += t0.elapsed().as_secs_f64();
     }
 
+    /// Which of the particles `from..` (a distributed rank's ghosts) some
+    /// pair of the current Verlet list holds: the forces read only these
+    /// until the next list build.
+    pub fn listed_from(&self, from: usize) -> Vec<bool> {
+        let n = self.particles.len();
+        let mut listed = vec![false; n.saturating_sub(from)];
+        for &[a, b] in &self.pairs {
+            for k in [a as usize, b as usize] {
+                if k >= from {
+                    listed[k - from] = true;
+                }
+            }
+        }
+        listed
+    }
+
     /// Whether the forces of the current state have been evaluated.
     pub fn forces_ready(&self) -> bool {
         self.forces_ready
