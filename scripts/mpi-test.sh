@@ -10,4 +10,6 @@ cd "$(dirname "$0")/.."
 scripts/install-mpi.sh
 cargo clippy --release -p granum-dist -p granum --features granum/mpi,granum-dist/mpi --all-targets --quiet -- -D warnings
 cargo test --release -p granum-dist --features mpi
-cargo test --release -p granum --features mpi --test mpi
+# one at a time: each test runs ranks on every core (two at once oversubscribe
+# the cores, and ranks that are descheduled make every rank wait)
+cargo test --release -p granum --features mpi --test mpi -- --test-threads=1
