@@ -186,6 +186,10 @@ struct Cells<'a> {
     /// cell order: the runs of [`Self::run_pairs`] read them in sequence, a
     /// lane group at a time, past a run's end).
     xyzr: [&'a [f64]; 4],
+    /// Pairs are wanted only where their lower index is below this (a
+    /// distributed rank: its own particles come first, and a pair of two
+    /// of its ghosts is not listed); the general loop skips the others.
+    lead: usize,
 }
 
 /// Elements past the last particle in each array of [`Cells::xyzr`]: a lane
@@ -435,8 +439,11 @@ impl Cells<'_> {
         let (pos, radius, kind, id) = (self.pos, self.radius, self.kind, self.id);
         let (img, skin) = (self.img, self.skin);
         let own = &members[start[c] as usize..start[c + 1] as usize];
+        // a cell's members ascend: those from `lead` on pair only with
+        // higher indices, none of which is wanted
+        let own = &own[..own.partition_point(|&a| (a as usize) < self.lead)];
         let other = &members[start[d] as usize..start[d + 1] as usize];
-        if other.is_empty() {
+        if other.is_empty() || own.is_empty() {
             return;
         }
         if own.len() * other.len() > BRANCH_FREE_MAX {
@@ -595,7 +602,7 @@ impl NeighborList {
     /// the same, in the same order, whatever the pool.
     pub fn build_par(&mut self, p: &Particles, domain: &Domain, pool: Option<&rayon::ThreadPool>) {
         let bins = CellBins::new(p, domain, self.skin);
-        self.build_with(p, domain, &bins, pool, Search::Fastest);
+        self.build_with(p, domain, &bins, pool, Search::Fastest, p.len());
     }
 
     /// [`Self::build_par`] from particles already binned with this list's
@@ -608,7 +615,22 @@ impl NeighborList {
         bins: &CellBins,
         pool: Option<&rayon::ThreadPool>,
     ) {
-        self.build_with(p, domain, bins, pool, Search::Fastest);
+        self.build_with(p, domain, bins, pool, Search::Fastest, p.len());
+    }
+
+    /// [`Self::build_binned`] for a distributed rank whose own particles
+    /// are the first `lead`: pairs of two later particles (ghosts) may be
+    /// left out (the search skips them where the particles are not in cell
+    /// order; the caller drops any that remain).
+    pub fn build_binned_led(
+        &mut self,
+        p: &Particles,
+        domain: &Domain,
+        bins: &CellBins,
+        pool: Option<&rayon::ThreadPool>,
+        lead: usize,
+    ) {
+        self.build_with(p, domain, bins, pool, Search::Fastest, lead);
     }
 
     /// [`Self::build_binned`] along `path` (tests: every path lists the
@@ -620,6 +642,7 @@ impl NeighborList {
         bins: &CellBins,
         pool: Option<&rayon::ThreadPool>,
         path: Search,
+        lead: usize,
     ) {
         let n = p.len();
         assert_eq!(bins.members.len(), n, "cell bins of another particle set");
@@ -654,6 +677,7 @@ impl NeighborList {
             img: domain.image(),
             skin: self.skin,
             xyzr: [xs, ys, zs, rs],
+            lead: lead.min(n),
         };
         self.pairs.clear();
         let slabs = if pool.is_some() { 16 } else { 1 };
@@ -741,6 +765,41 @@ mod tests {
     }
 
     #[test]
+    fn a_led_build_lists_every_pair_with_a_lead_particle() {
+        // particles out of cell order (the general loop), the first 40 %
+        // leading: the led build keeps every pair with a leading particle
+        // and drops at least the pairs among the others that it skips
+        let (mut p, domain) = sorted_cloud(3000, 9.0);
+        let order: Vec<usize> = (0..p.len()).rev().collect();
+        p.permute(&order);
+        let bins = CellBins::new(&p, &domain, 0.2);
+        assert!(!bins.in_cell_order);
+        let lead = 1200;
+        let mut all = NeighborList::new(0.2);
+        all.build_binned(&p, &domain, &bins, None);
+        let mut led = NeighborList::new(0.2);
+        led.build_binned_led(&p, &domain, &bins, None, lead);
+        let key = |l: &[[u32; 2]]| {
+            let mut v: Vec<[u32; 2]> = l
+                .iter()
+                .copied()
+                .filter(|&[a, b]| (a as usize) < lead || (b as usize) < lead)
+                .collect();
+            v.sort_unstable();
+            v
+        };
+        assert!(key(&all.pairs).len() > 1000);
+        assert_eq!(key(&all.pairs), key(&led.pairs));
+        let rest = |l: &[[u32; 2]]| {
+            l.iter()
+                .filter(|&&[a, b]| (a as usize) >= lead && (b as usize) >= lead)
+                .count()
+        };
+        assert!(rest(&all.pairs) > 1000, "the others have pairs among them");
+        assert_eq!(rest(&led.pairs), 0, "none of them is listed");
+    }
+
+    #[test]
     fn the_shortcuts_for_sorted_particles_list_the_pairs_of_the_general_loop() {
         // 5+ cells along y (no minimum image around inner cells) and 2
         // (every difference may need it)
@@ -751,7 +810,7 @@ mod tests {
             let bins = CellBins::new(&p, &domain, 0.2);
             let along = |path: Search, pool: Option<&rayon::ThreadPool>| {
                 let mut l = NeighborList::new(0.2);
-                l.build_with(&p, &domain, &bins, pool, path);
+                l.build_with(&p, &domain, &bins, pool, path, p.len());
                 l.pairs
             };
             let general = along(Search::General, None);

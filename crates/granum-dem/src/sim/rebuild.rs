@@ -59,8 +59,9 @@ impl Simulation {
             bins = bins.sorted();
             perm = Some(order);
         }
+        let lead = self.owned.unwrap_or(self.particles.len());
         self.nlist
-            .build_binned(&self.particles, &domain, &bins, self.pool.as_deref());
+            .build_binned_led(&self.particles, &domain, &bins, self.pool.as_deref(), lead);
         drop(bins);
         let p = &self.particles;
         let n = p.len();
