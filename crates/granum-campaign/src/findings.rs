@@ -150,7 +150,7 @@ impl Measure {
 /// The error of a mean over replicas: the larger of the block error of the
 /// mean and the replicas' standard error sd/√K (the replicas also see the
 /// scatter that blocks of one run miss).
-fn with_replicas(block: Option<f64>, sd: Option<f64>, k: Option<f64>) -> Option<f64> {
+pub fn with_replicas(block: Option<f64>, sd: Option<f64>, k: Option<f64>) -> Option<f64> {
     match (sd, k) {
         (Some(sd), Some(k)) if k > 1.0 => Some(block.unwrap_or(0.0).max(sd / k.sqrt())),
         _ => block,

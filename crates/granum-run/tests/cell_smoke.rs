@@ -51,6 +51,15 @@ fn smoke_preset_end_to_end_physics() {
     }
     assert_eq!(n_fixed, sum.n_fixed);
     assert!(n_fixed > 50, "rough walls too thin: {n_fixed}");
+    // run.json names the binary's commit (a git hash, or "unknown" outside
+    // a checkout) and the processor
+    let c = sum.build_commit.trim_end_matches("+dirty");
+    assert!(
+        c == "unknown" || (c.len() == 12 && c.chars().all(|ch| ch.is_ascii_hexdigit())),
+        "build commit {:?}",
+        sum.build_commit
+    );
+    assert!(sum.cpu.contains("logical cores"), "cpu {:?}", sum.cpu);
 
     // flow next to the right wall moves +y, next to the left wall -y
     let mean_vy = |sel: &dyn Fn(f64) -> bool| {

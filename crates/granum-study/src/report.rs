@@ -19,7 +19,7 @@ use granum_plot::{
 use crate::point::{window_fields, xz_fields};
 use granum_analysis::erf::ErfMeasures;
 use granum_analysis::{normalised_strain_rate, AnalysisOptions};
-use granum_campaign::findings::{findings, Measure};
+use granum_campaign::findings::{findings, with_replicas, Measure};
 use granum_campaign::fit::MasterCurve;
 use granum_campaign::published::{compare_with_study, AGREE_FACTOR};
 use granum_campaign::{
@@ -169,9 +169,10 @@ pub fn build_report(
             mu_r: r.mu_r.as_f64(),
             mu_t: r.mu_t.as_f64(),
             s_over_d: nan(r.s_over_d),
-            s_err: nan(r.s_over_d_err),
+            // over replicas, the error the findings test against
+            s_err: nan(with_replicas(r.s_over_d_err, r.s_replica_sd, r.replicas)),
             max_k2p: nan(r.skew_max),
-            max_k2p_err: nan(r.skew_max_err),
+            max_k2p_err: nan(with_replicas(r.skew_max_err, r.peak_replica_sd, r.replicas)),
             p: nan(r.p),
             steady_time: nan(r.t_steady),
             wall_time: nan(r.wall_time_s),
@@ -635,13 +636,17 @@ fn band_section(rows: &[StudyRow]) -> ReportSection {
         .iter()
         .filter(|r| r.is_complete())
         .map(|r| {
+            // over replicas: the error the findings test against (the
+            // larger of the block error of the mean and sd/√K)
+            let s_err = |e| with_replicas(e, r.s_replica_sd, r.replicas);
+            let peak_err = |e| with_replicas(e, r.peak_replica_sd, r.replicas);
             vec![
                 r.name.clone(),
-                fmt_pm(r.s_over_d, r.s_over_d_err, 2),
-                fmt_pm(r.s_aligned, r.s_aligned_err, 2),
+                fmt_pm(r.s_over_d, s_err(r.s_over_d_err), 2),
+                fmt_pm(r.s_aligned, s_err(r.s_aligned_err), 2),
                 fmt_pm(r.s_blocks_mean, r.s_blocks_std, 2),
                 fmt(r.centre_wander, 2),
-                fmt_pm(r.skew_max, r.skew_max_err, 4),
+                fmt_pm(r.skew_max, peak_err(r.skew_max_err), 4),
                 format!(
                     "{} ({})",
                     fmt(r.x_skew_peak, 1),
@@ -652,7 +657,7 @@ fn band_section(rows: &[StudyRow]) -> ReportSection {
                     }
                 ),
                 fmt(r.peak_pairs_reading(), 4),
-                fmt_pm(r.skew_aligned, r.skew_aligned_err, 4),
+                fmt_pm(r.skew_aligned, peak_err(r.skew_aligned_err), 4),
                 fmt_pm(r.skew_blocks_mean, r.skew_blocks_std, 4),
                 fmt_pm(r.skew_outside, r.skew_outside_err, 4),
                 fmt_pm(r.skew_wall, r.skew_wall_err, 4),
@@ -663,11 +668,24 @@ fn band_section(rows: &[StudyRow]) -> ReportSection {
                     r.steady_by.clone()
                 },
                 match r.replicas {
-                    Some(k) if k > 1.0 => format!(
-                        "{k:.0}: S/d sd {}, peak sd {}",
-                        fmt(r.s_replica_sd, 2),
-                        fmt(r.peak_replica_sd, 4)
-                    ),
+                    Some(k) if k > 1.0 => {
+                        // the replicas' sd against one run's block error
+                        // (the mean's block error times √K): above 1, the
+                        // blocks of one run understate the bed-to-bed scatter
+                        let ratio = |sd: Option<f64>, e: Option<f64>| match (sd, e) {
+                            (Some(sd), Some(e)) if e > 0.0 => {
+                                format!(" ({:.1}x one run's block error)", sd / (e * k.sqrt()))
+                            }
+                            _ => String::new(),
+                        };
+                        format!(
+                            "{k:.0}: S/d sd {}{}, peak sd {}{}",
+                            fmt(r.s_replica_sd, 2),
+                            ratio(r.s_replica_sd, r.s_over_d_err),
+                            fmt(r.peak_replica_sd, 4),
+                            ratio(r.peak_replica_sd, r.skew_max_err)
+                        )
+                    }
                     _ => "1".into(),
                 },
             ]

@@ -446,6 +446,8 @@ pub fn run_cell(
     let summary = RunSummary {
         format_version: RUN_JSON_VERSION,
         granum_version: env!("CARGO_PKG_VERSION").into(),
+        build_commit: env!("GRANUM_BUILD_COMMIT").into(),
+        cpu: summary::cpu_description(),
         name: scenario.name.clone(),
         seed: scenario.seed,
         dt,

@@ -88,6 +88,14 @@ pub struct RunSummary {
     pub format_version: u32,
     /// Version of granum that finished the run.
     pub granum_version: String,
+    /// The commit its binary was built from (`+dirty`: with changes to
+    /// tracked files; `unknown`: built outside a git checkout).
+    #[serde(default)]
+    pub build_commit: String,
+    /// The processor of the last sitting (`model name` of /proc/cpuinfo,
+    /// else the architecture) and its logical cores.
+    #[serde(default)]
+    pub cpu: String,
     /// Scenario name.
     pub name: String,
     /// Seed of the random stream.
@@ -156,4 +164,20 @@ pub fn read_summary(dir: &Path) -> Result<RunSummary, RunError> {
     let p = RunDir::new(dir).run_json();
     let text = fs::read_to_string(&p).map_err(io_err(&p))?;
     serde_json::from_str(&text).map_err(|source| RunError::Json { path: p, source })
+}
+
+/// This machine's processor and logical cores, for run.json: the first
+/// `model name` of /proc/cpuinfo where there is one, else the architecture.
+pub fn cpu_description() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|t| {
+        t.lines()
+            .find(|l| l.starts_with("model name"))
+            .and_then(|l| l.split_once(':'))
+            .map(|(_, v)| v.trim().to_string())
+    });
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!(
+        "{}, {cores} logical cores",
+        model.unwrap_or_else(|| std::env::consts::ARCH.to_string())
+    )
 }
