@@ -18,7 +18,7 @@
 use crate::comm::Comm;
 use crate::dist::{DistError, DistSim};
 use crate::wire::{Reader, Writer};
-use granum_dem::diagnostics::contact_terms;
+use granum_dem::diagnostics::{contact_terms, ContactTerms};
 use granum_dem::{
     ContactPartner, ContactView, DemError, Diagnostics, FlatWall, Particles, SimConfig, SimState,
     SpeciesTable, StepLimit, Timings,
@@ -35,8 +35,12 @@ pub struct DistCell {
     /// Every particle, in id order.
     particles: Particles,
     /// Every active contact, indices into `particles`, in the order of
-    /// [`granum_dem::Simulation::for_each_contact`].
+    /// [`granum_dem::Simulation::for_each_contact`], as of step
+    /// `contacts_step` (a [`Self::sync_rows`] gathers the terms only).
     contacts: Vec<ContactView>,
+    contacts_step: u64,
+    /// Every contact's part of the diagnostics, as of `step`.
+    terms: Vec<ContactTerms>,
     time: f64,
     step: u64,
     /// Particles per rank when the cell was split.
@@ -99,12 +103,14 @@ impl DistCell {
             step_limit: limit,
             particles: Particles::new(),
             contacts: Vec::new(),
+            contacts_step: u64::MAX,
+            terms: Vec::new(),
             time,
             step,
             balance: Vec::new(),
             n: 0,
         };
-        c.gather()?;
+        c.gather(true)?;
         c.n = c.particles.len();
         let slabs = c.sim.slabs();
         let mut balance = vec![0usize; slabs.ranks()];
@@ -124,8 +130,20 @@ impl DistCell {
     /// Gathers the cell where it was stepped since the last gather
     /// (collective: every rank calls it at the same points).
     pub fn sync(&mut self) -> Result<(), DemError> {
+        if self.contacts_step != self.sim.local().step_count() {
+            self.gather(true)?;
+        }
+        Ok(())
+    }
+
+    /// Gathers what a time-series row and a stage test read: every
+    /// particle and every contact's part of the [`Self::diagnostics`]
+    /// (56 bytes each, computed by the contact's rank, against the 257 of
+    /// a whole contact), not the contacts themselves (collective; a read of
+    /// the contacts before the next [`Self::sync`] panics).
+    pub fn sync_rows(&mut self) -> Result<(), DemError> {
         if self.step != self.sim.local().step_count() {
-            self.gather()?;
+            self.gather(false)?;
         }
         Ok(())
     }
@@ -142,6 +160,17 @@ impl DistCell {
     /// Particles in the cell.
     pub fn particle_count(&self) -> usize {
         self.n
+    }
+
+    /// Panics when the contacts were not gathered at this step (only
+    /// their terms, or nothing, since the cell was stepped).
+    fn fresh_contacts(&self) {
+        self.fresh();
+        assert_eq!(
+            self.contacts_step, self.step,
+            "the distributed cell's contacts were read at step {} after DistCell::sync_rows (they are of step {})",
+            self.step, self.contacts_step
+        );
     }
 
     /// Panics when the cell was stepped since its last [`Self::sync`]: its
@@ -234,7 +263,7 @@ impl DistCell {
 
     /// Calls `f` for every active contact, in the order of one process.
     pub fn for_each_contact(&self, mut f: impl FnMut(ContactView)) {
-        self.fresh();
+        self.fresh_contacts();
         for c in &self.contacts {
             f(*c);
         }
@@ -242,7 +271,7 @@ impl DistCell {
 
     /// `f` of every active contact, in the order of one process.
     pub fn map_contacts<T>(&self, f: impl Fn(ContactView) -> T) -> Vec<T> {
-        self.fresh();
+        self.fresh_contacts();
         self.contacts.iter().map(|&c| f(c)).collect()
     }
 
@@ -250,17 +279,12 @@ impl DistCell {
     pub fn diagnostics(&self) -> Diagnostics {
         self.fresh();
         let p = &self.particles;
-        let terms = self
-            .contacts
-            .iter()
-            .map(|c| contact_terms(c, p, &self.species, &self.walls))
-            .collect();
-        Diagnostics::assemble(self.time, self.step, p, 0..p.len(), terms)
+        Diagnostics::assemble(self.time, self.step, p, 0..p.len(), self.terms.clone())
     }
 
     /// The whole state, as [`granum_dem::Simulation::state`] gives it.
     pub fn state(&self) -> SimState {
-        self.fresh();
+        self.fresh_contacts();
         let p = &self.particles;
         let mut pair_history = Vec::new();
         let mut wall_history = Vec::new();
@@ -281,9 +305,10 @@ impl DistCell {
     }
 
     /// Every rank sends its particles and the contacts it owns (pairs whose
-    /// P is its, wall contacts of its particles); every rank assembles them
-    /// in one process's order (collective).
-    fn gather(&mut self) -> Result<(), DistError> {
+    /// P is its, wall contacts of its particles), whole with `contacts`,
+    /// else their diagnostics terms only; every rank assembles them in one
+    /// process's order (collective).
+    fn gather(&mut self, contacts: bool) -> Result<(), DistError> {
         let local = self.sim.local();
         let n_owned = self.sim.counts().owned;
         let p = local.particles();
@@ -296,10 +321,15 @@ impl DistCell {
         }
         let mut n = 0u32;
         let mut body = Writer::new();
+        let (species, walls) = (local.species(), local.walls());
         local.for_each_contact(|c| {
             if c.p < n_owned {
                 n += 1;
-                put_contact(&mut body, &c, p);
+                if contacts {
+                    put_contact(&mut body, &c, p);
+                } else {
+                    put_terms(&mut body, &contact_terms(&c, p, species, walls));
+                }
             }
         });
         w.u32(n);
@@ -307,6 +337,7 @@ impl DistCell {
         let all = self.sim.comm().all_gather(&w.0)?;
         let mut parts = Particles::new();
         let mut recs: Vec<Rec> = Vec::new();
+        let mut terms: Vec<ContactTerms> = Vec::new();
         for b in &all {
             let mut r = Reader::new(b);
             self.time = r.f64();
@@ -315,12 +346,22 @@ impl DistCell {
                 r.particle(&mut parts);
             }
             for _ in 0..r.u32() {
-                recs.push(get_contact(&mut r));
+                if contacts {
+                    recs.push(get_contact(&mut r));
+                } else {
+                    terms.push(get_terms(&mut r));
+                }
             }
         }
         let mut order: Vec<usize> = (0..parts.len()).collect();
         order.sort_by_key(|&k| parts.id[k]);
         parts.permute(&order);
+        if !contacts {
+            // the diagnostics sum the terms by key: their order is free
+            self.particles = parts;
+            self.terms = terms;
+            return Ok(());
+        }
         // each id's index in id order (ids are unique: checked at the split)
         let top = parts.id.last().map_or(0, |&i| i as usize + 1);
         let mut index = vec![u32::MAX; top];
@@ -355,9 +396,30 @@ impl DistCell {
                 }
             })
             .collect();
+        self.terms = self
+            .contacts
+            .iter()
+            .map(|c| contact_terms(c, &parts, &self.species, &self.walls))
+            .collect();
         self.particles = parts;
+        self.contacts_step = self.step;
         Ok(())
     }
+}
+
+fn put_terms(w: &mut Writer, t: &ContactTerms) {
+    w.u64(t.0);
+    for v in t.1 {
+        w.f64(v);
+    }
+    w.f64(t.2);
+    w.f64(t.3);
+}
+
+fn get_terms(r: &mut Reader) -> ContactTerms {
+    let key = r.u64();
+    let e = [r.f64(), r.f64(), r.f64(), r.f64()];
+    (key, e, r.f64(), r.f64())
 }
 
 /// A 64-bit FNV-1a hash of a state's time, step, and every particle's id and

@@ -288,7 +288,17 @@ fn the_gathered_cell_reads_as_one_process() {
     let start = settled();
     let (cfg, _, species, walls) = setup(1);
     let mut one = Simulation::from_state(cfg, start.clone(), species, walls).unwrap();
-    one.run(300).unwrap();
+    one.run(150).unwrap();
+    let want_rows_diag = diag_bits(&one.diagnostics());
+    let want_rows_x: Vec<[u64; 3]> = {
+        let p = one.particles();
+        let mut v: Vec<(u32, [u64; 3])> = (0..p.len())
+            .map(|k| (p.id[k], p.pos[k].to_array().map(f64::to_bits)))
+            .collect();
+        v.sort_unstable_by_key(|e| e.0);
+        v.into_iter().map(|e| e.1).collect()
+    };
+    one.run(150).unwrap();
     let mut want = Vec::new();
     one.for_each_contact(|c| want.push(contact_bits(one.particles(), &c)));
     let want_diag = diag_bits(&one.diagnostics());
@@ -298,7 +308,24 @@ fn the_gathered_cell_reads_as_one_process() {
         let (cfg, _, species, walls) = setup(2);
         let mut d =
             DistCell::from_state(std::rc::Rc::new(c), cfg, start.clone(), species, walls).unwrap();
-        d.run(300).unwrap();
+        // the rows' gather: particles and diagnostics, not the contacts
+        d.run(150).unwrap();
+        d.sync_rows().unwrap();
+        let rows_diag = diag_bits(&d.diagnostics());
+        let rows_x: Vec<[u64; 3]> = d
+            .particles()
+            .pos
+            .iter()
+            .map(|x| x.to_array().map(f64::to_bits))
+            .collect();
+        let contacts = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            d.for_each_contact(|_| {});
+        }));
+        assert!(
+            contacts.is_err(),
+            "the contacts are not read after sync_rows"
+        );
+        d.run(150).unwrap();
         // stepped and not gathered: reading it would give an old state
         let stale = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| d.particles().len()));
         assert!(stale.is_err(), "a read before sync must fail");
@@ -310,9 +337,18 @@ fn the_gathered_cell_reads_as_one_process() {
             diag_bits(&d.diagnostics()),
             bits(&d.state()),
             d.step_count(),
+            (rows_diag, rows_x),
         )
     });
-    for (r, (got, diag, state, step)) in out.into_iter().enumerate() {
+    for (r, (got, diag, state, step, (rows_diag, rows_x))) in out.into_iter().enumerate() {
+        assert_eq!(
+            rows_diag, want_rows_diag,
+            "rank {r}: the rows' diagnostics differ"
+        );
+        assert!(
+            rows_x == want_rows_x,
+            "rank {r}: the rows' particles differ"
+        );
         assert_eq!(step, one.step_count());
         assert!(got == want, "rank {r}: the contacts differ");
         assert_eq!(diag, want_diag, "rank {r}: the diagnostics differ");

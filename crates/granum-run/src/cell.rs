@@ -425,7 +425,9 @@ impl CellRun {
                     self.sim.run(k)?;
                     self.last_steps += k;
                     if self.at_check() {
-                        self.sim.sync()?;
+                        // the energy test and the settling test read the
+                        // particles and the diagnostics only
+                        self.sim.sync_rows()?;
                         self.check_energy()?;
                     }
                     if self.at_check() && self.sim.time() >= self.spec.min_settle_time {

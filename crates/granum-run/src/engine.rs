@@ -173,6 +173,16 @@ impl Engine {
             Engine::Many(c) => c.sync(),
         }
     }
+    /// Makes the particles and the diagnostics readable after steps, not the
+    /// contacts (what a time-series row and a stage test read; collective
+    /// on several ranks, where it gathers a third of what [`Self::sync`]
+    /// does; nothing on one process).
+    pub fn sync_rows(&mut self) -> Result<(), DemError> {
+        match self {
+            Engine::One(_) => Ok(()),
+            Engine::Many(c) => c.sync_rows(),
+        }
+    }
     /// Whether `f(particles, index)` holds for some particle (collective on
     /// several ranks, each testing its own particles; no sync needed).
     pub fn any_particle(&self, f: impl Fn(&Particles, usize) -> bool) -> Result<bool, DemError> {

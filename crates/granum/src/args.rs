@@ -479,8 +479,8 @@ pub struct RanksBenchArgs {
     /// tests).
     #[arg(long, default_value_t = 101, value_parser = clap::value_parser!(u64).range(1..))]
     pub chunk: u64,
-    /// Gather the whole cell on every rank every this many steps, as a run
-    /// does for its time-series rows (202 = 2 x 101: about one row per time unit of the
+    /// Gather the particles and the diagnostics on every rank every this
+    /// many steps, as a run does for its time-series rows (202 = 2 x 101: about one row per time unit of the
     /// study's presets); a multiple of --chunk is used.
     #[arg(long, default_value_t = 202, value_parser = clap::value_parser!(u64).range(1..))]
     pub sync_every: u64,

@@ -120,7 +120,8 @@ fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
         left -= k;
         since_sync += k;
         if since_sync >= a.sync_every {
-            engine.sync()?;
+            // what a run gathers for a time-series row
+            engine.sync_rows()?;
             since_sync = 0;
         }
     }

@@ -286,13 +286,15 @@ pub fn run_cell(
         // what follows reads the whole cell where a row, a sample, a
         // snapshot or a checkpoint is due: on several ranks every rank
         // gathers it here, whichever of them writes
+        // (a row alone reads the particles and the diagnostics only)
         let reads = matches!(progress, Progress::StageDone { .. })
-            || now % ts_every == 0
             || now % ck_every == 0
             || now % snap_every == 0
             || (run.stage == Stage::Shear && sample_every != u64::MAX && now % sample_every == 0);
         if reads {
             run.sim.sync()?;
+        } else if now % ts_every == 0 {
+            run.sim.sync_rows()?;
         }
         let spent = |ph: &mut Option<&mut PhaseTimes>,
                      what: fn(&mut StagePhases) -> &mut f64,
