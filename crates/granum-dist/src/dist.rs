@@ -119,9 +119,11 @@ pub struct DistSim {
     seconds: (f64, f64),
     /// Re-cut the slabs by the ranks' measured speed ([`Self::set_time_balance`]).
     time_balance: Option<TimeBalance>,
-    /// Factor on this rank's compute seconds as reported to the others
-    /// (tests: a rank made to look slow).
-    busy_factor: f64,
+    /// Seconds per particle-step this rank reports instead of its measured
+    /// compute time (tests: ranks of a set speed, whatever the machine does).
+    busy_model: Option<f64>,
+    /// Particle-steps of this rank's own particles since the slabs were cut.
+    owned_steps: f64,
     /// This rank's compute seconds (forces, drift, list builds, checks) and
     /// step when the slabs were last cut.
     window: (f64, u64),
@@ -210,7 +212,8 @@ impl DistSim {
             x_moved: Vec::new(),
             seconds: (0.0, 0.0),
             time_balance: None,
-            busy_factor: 1.0,
+            busy_model: None,
+            owned_steps: 0.0,
             window: (0.0, state.step),
             peers_busy: Vec::new(),
             rebalances: 0,
@@ -313,11 +316,12 @@ impl DistSim {
         self.time_balance = balance;
     }
 
-    /// Multiplies the compute seconds this rank reports for the balance by
-    /// `factor` (tests: a rank that looks slow, whatever the machine does).
+    /// Reports `seconds` per step of each own particle for the balance
+    /// instead of the measured compute time (tests: ranks of set speeds,
+    /// whatever the machine does).
     #[doc(hidden)]
-    pub fn set_busy_factor(&mut self, factor: f64) {
-        self.busy_factor = factor;
+    pub fn set_busy_model(&mut self, seconds: Option<f64>) {
+        self.busy_model = seconds;
     }
 
     /// This rank's compute seconds so far: forces, drift, list builds,
@@ -406,6 +410,7 @@ impl DistSim {
                     self.migrate()?;
                     self.rebalances += 1;
                     self.window = (self.compute_seconds(), self.local.step_count());
+                    self.owned_steps = 0.0;
                     self.seconds.1 += t1.elapsed().as_secs_f64();
                 } else if self.must_migrate()? {
                     self.migrate()?;
@@ -467,7 +472,11 @@ impl DistSim {
     fn refresh(&mut self, error: Option<DemError>) -> Result<bool, DistError> {
         let me = self.comm.rank();
         let mine = self.local.last_displacements();
-        let busy = self.busy_factor * (self.compute_seconds() - self.window.0);
+        self.owned_steps += self.n_owned as f64;
+        let busy = match self.busy_model {
+            Some(per) => per * self.owned_steps,
+            None => self.compute_seconds() - self.window.0,
+        };
         let p = self.local.particles();
         let out: Vec<Vec<u8>> = self
             .active_send
@@ -477,12 +486,7 @@ impl DistSim {
                 let mut w = Writer(Vec::with_capacity(64 + idx.len() * REFRESH_BYTES));
                 put_status(&mut w, &error, mine, busy);
                 if r != me {
-                    for &k in idx {
-                        let k = k as usize;
-                        w.vec3(p.pos[k]);
-                        w.vec3(p.vel[k]);
-                        w.vec3(p.omega[k]);
-                    }
+                    put_motions(&mut w, p, idx);
                 }
                 w.0
             })
@@ -501,10 +505,7 @@ impl DistSim {
             }
             merged = merged.merge(d);
             if r != me {
-                for &k in &self.active_recv[r] {
-                    let (x, v, w) = (rd.vec3(), rd.vec3(), rd.vec3());
-                    self.local.set_motion(k as usize, x, v, w);
-                }
+                take_motions(&mut self.local, &mut rd, &self.active_recv[r]);
             }
         }
         if let Some((r, m)) = first_error {
@@ -548,12 +549,7 @@ impl DistSim {
             .map(|(r, idx)| {
                 let mut w = Writer(Vec::with_capacity(idx.len() * REFRESH_BYTES));
                 if r != me {
-                    for &k in idx {
-                        let k = k as usize;
-                        w.vec3(p.pos[k]);
-                        w.vec3(p.vel[k]);
-                        w.vec3(p.omega[k]);
-                    }
+                    put_motions(&mut w, p, idx);
                 }
                 w.0
             })
@@ -563,11 +559,7 @@ impl DistSim {
             if r == me {
                 continue;
             }
-            let mut rd = Reader::new(b);
-            for &k in &self.recv[r] {
-                let (x, v, w) = (rd.vec3(), rd.vec3(), rd.vec3());
-                self.local.set_motion(k as usize, x, v, w);
-            }
+            take_motions(&mut self.local, &mut Reader::new(b), &self.recv[r]);
         }
         Ok(())
     }
@@ -912,6 +904,25 @@ impl DistSim {
             pair_history,
             wall_history,
         })
+    }
+}
+
+/// The position, velocity and angular velocity of particles `idx` of `p`.
+fn put_motions(w: &mut Writer, p: &Particles, idx: &[u32]) {
+    for &k in idx {
+        let k = k as usize;
+        w.vec3(p.pos[k]);
+        w.vec3(p.vel[k]);
+        w.vec3(p.omega[k]);
+    }
+}
+
+/// Sets the motion of particles `idx` of `local` from what
+/// [`put_motions`] wrote.
+fn take_motions(local: &mut Simulation, rd: &mut Reader, idx: &[u32]) {
+    for &k in idx {
+        let (x, v, w) = (rd.vec3(), rd.vec3(), rd.vec3());
+        local.set_motion(k as usize, x, v, w);
     }
 }
 

@@ -129,15 +129,20 @@ fn bits(s: &SimState) -> Bits {
     (parts, springs)
 }
 
-#[test]
-fn ranks_and_threads_give_the_one_process_bits() {
+/// The settled start, and the bits of one process after [`STEPS`] from it.
+fn start_and_one_process_bits() -> (SimState, u64, Bits) {
     let start = settled();
     let (cfg, _, species, walls) = setup(1);
-    let mut one =
-        Simulation::from_state(cfg, start.clone(), species.clone(), walls.clone()).unwrap();
+    let mut one = Simulation::from_state(cfg, start.clone(), species, walls).unwrap();
     one.run(STEPS).unwrap();
     let want = bits(&one.state());
     assert!(want.1.len() > 3000, "contacts are active: {}", want.1.len());
+    (start, one.step_count(), want)
+}
+
+#[test]
+fn ranks_and_threads_give_the_one_process_bits() {
+    let (start, steps, want) = start_and_one_process_bits();
     for (ranks, threads) in [(1, 1), (2, 1), (3, 1), (4, 1), (2, 2), (3, 2)] {
         let out = LocalComm::run(ranks, |c| {
             let (cfg, _, species, walls) = setup(threads);
@@ -155,7 +160,7 @@ fn ranks_and_threads_give_the_one_process_bits() {
             )
         });
         for (r, (state, migrations, counts, (imbalance, owned))) in out.iter().enumerate() {
-            assert_eq!(state.step, one.step_count());
+            assert_eq!(state.step, steps);
             assert!(
                 bits(state) == want,
                 "{ranks} ranks x {threads} threads: rank {r}'s state differs"
@@ -171,14 +176,10 @@ fn ranks_and_threads_give_the_one_process_bits() {
 
 #[test]
 fn slabs_cut_again_by_speed_keep_the_one_process_bits() {
-    // rank 1 reports 1.5 times its compute time: every cut by speed
-    // narrows its slab, particles move to rank 0, and nothing else changes
-    let start = settled();
-    let (cfg, _, species, walls) = setup(1);
-    let mut one =
-        Simulation::from_state(cfg, start.clone(), species.clone(), walls.clone()).unwrap();
-    one.run(STEPS).unwrap();
-    let want = bits(&one.state());
+    // rank 1 reports 1.5 times the others' time per particle-step: the cut
+    // by speed narrows its slab until their times agree, particles move to
+    // the other ranks, and nothing else changes
+    let (start, _, want) = start_and_one_process_bits();
     for ranks in [2, 3] {
         let out = LocalComm::run(ranks, |c| {
             let (cfg, _, species, walls) = setup(1);
@@ -189,9 +190,7 @@ fn slabs_cut_again_by_speed_keep_the_one_process_bits() {
                 window: 200,
                 threshold: 1.05,
             }));
-            if slow {
-                d.set_busy_factor(1.5);
-            }
+            d.set_busy_model(Some(if slow { 1.5e-6 } else { 1e-6 }));
             d.run(STEPS).unwrap();
             (
                 d.global_state().unwrap(),
@@ -206,9 +205,12 @@ fn slabs_cut_again_by_speed_keep_the_one_process_bits() {
             );
             assert!(*rebalances > 0, "the slabs were cut again");
             let mean = owned.iter().sum::<usize>() as f64 / ranks as f64;
+            // equal times: the slow rank holds 1 / 1.5 of the others' count
+            let others = (owned.iter().sum::<usize>() - owned[1]) as f64 / (ranks - 1) as f64;
+            let share = owned[1] as f64 / others;
             assert!(
-                (owned[1] as f64) < 0.9 * mean,
-                "the slow rank holds fewer particles: {owned:?}"
+                (share - 1.0 / 1.5).abs() < 0.1 && (owned[1] as f64) < mean,
+                "the slow rank holds about 2/3 of the others' count: {owned:?}"
             );
         }
     }
