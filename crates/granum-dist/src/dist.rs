@@ -472,10 +472,14 @@ impl DistSim {
     fn refresh(&mut self, error: Option<DemError>) -> Result<bool, DistError> {
         let me = self.comm.rank();
         let mine = self.local.last_displacements();
-        self.owned_steps += self.n_owned as f64;
-        let busy = match self.busy_model {
-            Some(per) => per * self.owned_steps,
-            None => self.compute_seconds() - self.window.0,
+        // the speed balance's clock, read only where it is on
+        let busy = match (self.time_balance, self.busy_model) {
+            (None, _) => 0.0,
+            (Some(_), Some(per)) => {
+                self.owned_steps += self.n_owned as f64;
+                per * self.owned_steps
+            }
+            (Some(_), None) => self.compute_seconds() - self.window.0,
         };
         let p = self.local.particles();
         let out: Vec<Vec<u8>> = self
