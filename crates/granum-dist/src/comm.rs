@@ -1,5 +1,6 @@
 //! The transport: what a rank needs from its peers. One collective, the
-//! all-to-all of byte messages, carries everything the decomposition sends;
+//! all-to-all of byte messages, carries everything the decomposition sends
+//! (its sized forms skip the exchange of lengths where they are known);
 //! the in-process ranks ([`crate::local`]) and MPI (`mpi_comm`,
 //! feature `mpi`) implement it.
 
@@ -33,5 +34,46 @@ pub trait Comm {
     /// Sends the same bytes to every rank; returns every rank's, by rank.
     fn all_gather(&self, mine: &[u8]) -> Result<Vec<Vec<u8>>, CommError> {
         self.all_to_all(vec![mine.to_vec(); self.size()])
+    }
+
+    /// [`Self::all_to_all`] where this rank knows the length of each
+    /// message it receives (`lens[r]` bytes from rank r): over MPI one
+    /// collective instead of two (the lengths need no exchange). A message
+    /// of another length is a bug of the caller: an error here, an abort
+    /// over MPI.
+    fn all_to_all_sized(
+        &self,
+        out: Vec<Vec<u8>>,
+        lens: &[usize],
+    ) -> Result<Vec<Vec<u8>>, CommError> {
+        let back = self.all_to_all(out)?;
+        check_lens(self.rank(), &back, lens)?;
+        Ok(back)
+    }
+
+    /// [`Self::all_gather`] where every rank sends `mine.len()` bytes.
+    fn all_gather_sized(&self, mine: &[u8]) -> Result<Vec<Vec<u8>>, CommError> {
+        let back = self.all_gather(mine)?;
+        check_lens(self.rank(), &back, &vec![mine.len(); self.size()])?;
+        Ok(back)
+    }
+}
+
+/// An error unless message r is `lens[r]` bytes long, for every r.
+pub(crate) fn check_lens(rank: usize, got: &[Vec<u8>], lens: &[usize]) -> Result<(), CommError> {
+    match got.iter().zip(lens).position(|(m, &n)| m.len() != n) {
+        None if got.len() == lens.len() => Ok(()),
+        None => Err(CommError {
+            rank,
+            message: format!("{} messages where {} were expected", got.len(), lens.len()),
+        }),
+        Some(r) => Err(CommError {
+            rank,
+            message: format!(
+                "rank {r} sent {} bytes where {} were expected",
+                got[r].len(),
+                lens[r]
+            ),
+        }),
     }
 }

@@ -156,6 +156,9 @@ impl Default for TimeBalance {
 /// Bytes of one ghost's refresh: position, velocity, angular velocity.
 const REFRESH_BYTES: usize = 72;
 
+/// Bytes of a rank's status ([`put_status`]).
+const STATUS_BYTES: usize = 26;
+
 impl DistSim {
     /// Splits `state` (the whole cell, the same on every rank) into slabs
     /// along `axis` balanced by particle count, and keeps this rank's.
@@ -444,18 +447,35 @@ impl DistSim {
         mine: Displacements,
     ) -> Result<Displacements, DistError> {
         let mut w = Writer::new();
-        put_status(&mut w, &error, mine, 0.0);
-        let all = self.comm.all_gather(&w.0)?;
+        put_status(&mut w, error.is_some(), mine, 0.0);
+        let all = self.comm.all_gather_sized(&w.0)?;
         let mut merged = Displacements::default();
+        let mut failed = None;
         for (r, b) in all.iter().enumerate() {
-            let mut rd = Reader::new(b);
-            let (err, d, _) = get_status(&mut rd);
-            if let Some(message) = err {
-                return Err(self.stop(r, message, error));
+            let (f, d, _) = get_status(&mut Reader::new(b));
+            if f {
+                failed.get_or_insert(r);
             }
             merged = merged.merge(d);
         }
-        Ok(merged)
+        match failed {
+            Some(r) => Err(self.failure(r, error)),
+            None => Ok(merged),
+        }
+    }
+
+    /// After a round of statuses in which rank `first` (the lowest) and
+    /// maybe others reported a failure: the ranks' error texts, and the
+    /// error every rank returns (collective: all saw the same statuses).
+    fn failure(&self, first: usize, error: Option<DemError>) -> DistError {
+        let text = error.as_ref().map(|e| e.to_string()).unwrap_or_default();
+        match self.comm.all_gather(text.as_bytes()) {
+            Ok(all) => {
+                let message = String::from_utf8_lossy(&all[first]).into_owned();
+                self.stop(first, message, error)
+            }
+            Err(e) => e.into(),
+        }
     }
 
     /// The error every rank returns when rank `r` reported `message`: this
@@ -487,24 +507,38 @@ impl DistSim {
             .iter()
             .enumerate()
             .map(|(r, idx)| {
-                let mut w = Writer(Vec::with_capacity(64 + idx.len() * REFRESH_BYTES));
-                put_status(&mut w, &error, mine, busy);
+                let mut w = Writer(Vec::with_capacity(STATUS_BYTES + idx.len() * REFRESH_BYTES));
+                put_status(&mut w, error.is_some(), mine, busy);
                 if r != me {
                     put_motions(&mut w, p, idx);
                 }
                 w.0
             })
             .collect();
-        let back = self.comm.all_to_all(out)?;
+        // every message's length is known here: one collective
+        let lens: Vec<usize> = self
+            .active_recv
+            .iter()
+            .enumerate()
+            .map(|(r, idx)| {
+                STATUS_BYTES
+                    + if r == me {
+                        0
+                    } else {
+                        idx.len() * REFRESH_BYTES
+                    }
+            })
+            .collect();
+        let back = self.comm.all_to_all_sized(out, &lens)?;
         let mut merged = Displacements::default();
-        let mut first_error = None;
+        let mut failed = None;
         self.peers_busy.resize(back.len(), 0.0);
         for (r, b) in back.iter().enumerate() {
             let mut rd = Reader::new(b);
-            let (err, d, busy) = get_status(&mut rd);
+            let (f, d, busy) = get_status(&mut rd);
             self.peers_busy[r] = busy;
-            if let Some(m) = err {
-                first_error.get_or_insert((r, m));
+            if f {
+                failed.get_or_insert(r);
                 continue;
             }
             merged = merged.merge(d);
@@ -512,8 +546,8 @@ impl DistSim {
                 take_motions(&mut self.local, &mut rd, &self.active_recv[r]);
             }
         }
-        if let Some((r, m)) = first_error {
-            return Err(self.stop(r, m, error));
+        if let Some(r) = failed {
+            return Err(self.failure(r, error));
         }
         let skin = self.local.list_skin();
         let n = self.n_owned;
@@ -637,7 +671,7 @@ impl DistSim {
         let mut w = Writer::new();
         w.vec3(lo);
         w.vec3(hi);
-        let all = self.comm.all_gather(&w.0)?;
+        let all = self.comm.all_gather_sized(&w.0)?;
         let (mut glo, mut ghi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         for b in &all {
             let mut r = Reader::new(b);
@@ -930,28 +964,48 @@ fn take_motions(local: &mut Simulation, rd: &mut Reader, idx: &[u32]) {
     }
 }
 
-/// A rank's status: its error, if any, its particles' two largest
-/// displacements, and its compute seconds since the slabs were cut.
-fn put_status(w: &mut Writer, error: &Option<DemError>, d: Displacements, busy: f64) {
-    match error {
-        Some(e) => {
-            w.u8(1);
-            w.str(&e.to_string());
-        }
-        None => w.u8(0),
-    }
+/// A rank's status: whether its last step failed (the error's text goes
+/// in a second round, only then: [`DistSim::failure`]), its particles' two
+/// largest displacements, and its compute seconds since the slabs were
+/// cut. [`STATUS_BYTES`] long.
+fn put_status(w: &mut Writer, failed: bool, d: Displacements, busy: f64) {
+    w.u8(failed as u8);
     w.f64(d.d1);
     w.f64(d.d2);
     w.u8(d.nan as u8);
     w.f64(busy);
 }
 
-fn get_status(r: &mut Reader) -> (Option<String>, Displacements, f64) {
-    let err = (r.u8() == 1).then(|| r.str());
+fn get_status(r: &mut Reader) -> (bool, Displacements, f64) {
+    let err = r.u8() == 1;
     let d = Displacements {
         d1: r.f64(),
         d2: r.f64(),
         nan: r.u8() == 1,
     };
     (err, d, r.f64())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_status_is_as_long_as_the_refresh_expects() {
+        for failed in [false, true] {
+            let mut w = Writer::new();
+            let d = Displacements {
+                d1: 0.25,
+                d2: 0.125,
+                nan: failed,
+            };
+            put_status(&mut w, failed, d, 3.5);
+            assert_eq!(w.0.len(), STATUS_BYTES);
+            let (f, e, busy) = get_status(&mut Reader::new(&w.0));
+            assert_eq!(
+                (f, e.d1, e.d2, e.nan, busy),
+                (failed, 0.25, 0.125, failed, 3.5)
+            );
+        }
+    }
 }

@@ -79,3 +79,30 @@ impl Comm for LocalComm {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sized_exchange_refuses_a_message_of_another_length() {
+        // each rank sends 3 bytes to rank 0 and 4 to rank 1; rank 1
+        // expects 5 of itself
+        let expect = [[3, 3], [4, 5]];
+        let got = LocalComm::run(2, |c| {
+            let r = c.rank() as u8;
+            c.all_to_all_sized(vec![vec![r; 3], vec![r; 4]], &expect[c.rank()])
+                .map(|m| m.iter().map(Vec::len).collect::<Vec<_>>())
+                .map_err(|e| e.to_string())
+        });
+        assert_eq!(got[0], Ok(vec![3, 3]));
+        assert_eq!(
+            got[1],
+            Err("rank 1: rank 1 sent 4 bytes where 5 were expected".to_string())
+        );
+        let g = LocalComm::run(3, |c| c.all_gather_sized(&[c.rank() as u8; 2]).unwrap());
+        assert!(g
+            .iter()
+            .all(|m| *m == vec![vec![0, 0], vec![1, 1], vec![2, 2]]));
+    }
+}

@@ -1,6 +1,6 @@
 //! The transport over MPI (rsmpi on the system's MPI library): the
 //! all-to-all of byte messages is one `MPI_Alltoall` of the sizes and one
-//! `MPI_Alltoallv` of the bytes.
+//! `MPI_Alltoallv` of the bytes, the latter alone where the sizes are known.
 
 use crate::comm::{Comm, CommError};
 use mpi::datatype::{Partition, PartitionMut};
@@ -30,6 +30,54 @@ impl MpiComm {
     }
 }
 
+impl MpiComm {
+    /// The MPI counts of messages `out`.
+    fn counts(&self, out: &[Vec<u8>]) -> Result<Vec<Count>, CommError> {
+        assert_eq!(out.len(), self.size(), "one message per rank");
+        self.counts_of(out.iter().map(Vec::len))
+    }
+
+    /// Lengths as MPI counts, an error where one exceeds their range.
+    fn counts_of(&self, lens: impl Iterator<Item = usize>) -> Result<Vec<Count>, CommError> {
+        lens.map(|len| {
+            Count::try_from(len).map_err(|_| CommError {
+                rank: self.rank(),
+                message: format!("a message of {len} bytes exceeds MPI's count range"),
+            })
+        })
+        .collect()
+    }
+
+    /// `MPI_Alltoallv` of `out` with the given counts; the messages
+    /// received, by source rank.
+    fn varcount(
+        &self,
+        out: &[Vec<u8>],
+        send_counts: &[Count],
+        recv_counts: &[Count],
+    ) -> Result<Vec<Vec<u8>>, CommError> {
+        let send: Vec<u8> = out.concat();
+        let total: usize = recv_counts.iter().map(|&c| c as usize).sum();
+        let mut recv = vec![0u8; total];
+        let total_err = || CommError {
+            rank: self.rank(),
+            message: "the messages of one exchange exceed MPI's count range (2 GiB)".into(),
+        };
+        let sd = offsets(send_counts).ok_or_else(total_err)?;
+        let rd = offsets(recv_counts).ok_or_else(total_err)?;
+        {
+            let part = Partition::new(&send[..], send_counts, &sd[..]);
+            let mut part_mut = PartitionMut::new(&mut recv[..], recv_counts, &rd[..]);
+            self.world.all_to_all_varcount_into(&part, &mut part_mut);
+        }
+        Ok(recv_counts
+            .iter()
+            .zip(&rd)
+            .map(|(&c, &at)| recv[at as usize..(at + c) as usize].to_vec())
+            .collect())
+    }
+}
+
 /// Each block's offset, None where the total exceeds MPI's count range.
 fn offsets(counts: &[Count]) -> Option<Vec<Count>> {
     let mut at: Count = 0;
@@ -52,38 +100,34 @@ impl Comm for MpiComm {
         self.world.abort(code)
     }
     fn all_to_all(&self, out: Vec<Vec<u8>>) -> Result<Vec<Vec<u8>>, CommError> {
-        let n = self.size();
-        assert_eq!(out.len(), n, "one message per rank");
-        let too_big = |len: usize| CommError {
-            rank: self.rank(),
-            message: format!("a message of {len} bytes exceeds MPI's count range"),
-        };
-        let send_counts: Vec<Count> = out
-            .iter()
-            .map(|m| Count::try_from(m.len()).map_err(|_| too_big(m.len())))
-            .collect::<Result<_, _>>()?;
-        let mut recv_counts: Vec<Count> = vec![0; n];
+        let send_counts = self.counts(&out)?;
+        let mut recv_counts: Vec<Count> = vec![0; self.size()];
         self.world
             .all_to_all_into(&send_counts[..], &mut recv_counts[..]);
-        let send: Vec<u8> = out.concat();
-        let total: usize = recv_counts.iter().map(|&c| c as usize).sum();
-        let mut recv = vec![0u8; total];
-        let total_err = || CommError {
-            rank: self.rank(),
-            message: "the messages of one exchange exceed MPI's count range (2 GiB)".into(),
-        };
-        let sd = offsets(&send_counts).ok_or_else(total_err)?;
-        let rd = offsets(&recv_counts).ok_or_else(total_err)?;
-        {
-            let part = Partition::new(&send[..], &send_counts[..], &sd[..]);
-            let mut part_mut = PartitionMut::new(&mut recv[..], &recv_counts[..], &rd[..]);
-            self.world.all_to_all_varcount_into(&part, &mut part_mut);
+        self.varcount(&out, &send_counts, &recv_counts)
+    }
+
+    /// `MPI_Alltoallv` alone: the lengths are known.
+    fn all_to_all_sized(
+        &self,
+        out: Vec<Vec<u8>>,
+        lens: &[usize],
+    ) -> Result<Vec<Vec<u8>>, CommError> {
+        let send_counts = self.counts(&out)?;
+        let recv_counts = self.counts_of(lens.iter().copied())?;
+        self.varcount(&out, &send_counts, &recv_counts)
+    }
+
+    /// `MPI_Allgather` of the bytes alone: every rank sends as many.
+    fn all_gather_sized(&self, mine: &[u8]) -> Result<Vec<Vec<u8>>, CommError> {
+        let n = self.size();
+        if mine.is_empty() {
+            self.world.barrier();
+            return Ok(vec![Vec::new(); n]);
         }
-        Ok(recv_counts
-            .iter()
-            .zip(&rd)
-            .map(|(&c, &at)| recv[at as usize..(at + c) as usize].to_vec())
-            .collect())
+        let mut recv = vec![0u8; n * mine.len()];
+        self.world.all_gather_into(mine, &mut recv[..]);
+        Ok(recv.chunks_exact(mine.len()).map(<[u8]>::to_vec).collect())
     }
 
     /// `MPI_Allgather` of the sizes, `MPI_Allgatherv` of the bytes: each
