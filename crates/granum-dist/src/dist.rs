@@ -157,7 +157,7 @@ impl Default for TimeBalance {
 const REFRESH_BYTES: usize = 72;
 
 /// Bytes of a rank's status ([`put_status`]).
-const STATUS_BYTES: usize = 26;
+const STATUS_BYTES: usize = 74;
 
 impl DistSim {
     /// Splits `state` (the whole cell, the same on every rank) into slabs
@@ -551,12 +551,12 @@ impl DistSim {
         }
         let skin = self.local.list_skin();
         let n = self.n_owned;
-        // the shifted test needs the bounding box of all displacements,
-        // then everyone's displacements from its centre: two more rounds,
-        // only when some particle moved half the skin
+        // the shifted test needs everyone's displacements from the centre
+        // of their bounding box (merged above): one more round, only when
+        // some particle moved half the skin
         let mut shifted_err = None;
         let stale = list_stale(skin, merged, || {
-            match self.shifted(n) {
+            match self.shifted(n, merged.centre()) {
                 Ok(d) => d,
                 Err(e) => {
                     shifted_err = Some(e);
@@ -664,21 +664,10 @@ impl DistSim {
         Ok(all.nan || all.sum() >= self.margin * (1.0 - 1e-9))
     }
 
-    /// Every rank's displacements relative to the centre of the bounding
-    /// box of all ranks' displacements (collective).
-    fn shifted(&self, n: usize) -> Result<Displacements, DistError> {
-        let (lo, hi) = self.local.displacement_bounds(0..n);
-        let mut w = Writer::new();
-        w.vec3(lo);
-        w.vec3(hi);
-        let all = self.comm.all_gather_sized(&w.0)?;
-        let (mut glo, mut ghi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for b in &all {
-            let mut r = Reader::new(b);
-            glo = glo.min(r.vec3());
-            ghi = ghi.max(r.vec3());
-        }
-        let c = 0.5 * (glo + ghi);
+    /// Every rank's displacements relative to `c`, the centre of the
+    /// bounding box of all ranks' displacements (from the refresh's
+    /// statuses), merged (collective).
+    fn shifted(&self, n: usize, c: DVec3) -> Result<Displacements, DistError> {
         let mine = self.local.shifted_displacements(0..n, c);
         self.statuses(None, mine)
     }
@@ -973,6 +962,8 @@ fn put_status(w: &mut Writer, failed: bool, d: Displacements, busy: f64) {
     w.f64(d.d1);
     w.f64(d.d2);
     w.u8(d.nan as u8);
+    w.vec3(d.lo);
+    w.vec3(d.hi);
     w.f64(busy);
 }
 
@@ -982,6 +973,8 @@ fn get_status(r: &mut Reader) -> (bool, Displacements, f64) {
         d1: r.f64(),
         d2: r.f64(),
         nan: r.u8() == 1,
+        lo: r.vec3(),
+        hi: r.vec3(),
     };
     (err, d, r.f64())
 }
@@ -998,14 +991,13 @@ mod tests {
                 d1: 0.25,
                 d2: 0.125,
                 nan: failed,
+                lo: DVec3::new(-0.5, -0.25, 0.0),
+                hi: DVec3::new(0.5, 0.75, 1.0),
             };
             put_status(&mut w, failed, d, 3.5);
             assert_eq!(w.0.len(), STATUS_BYTES);
             let (f, e, busy) = get_status(&mut Reader::new(&w.0));
-            assert_eq!(
-                (f, e.d1, e.d2, e.nan, busy),
-                (failed, 0.25, 0.125, failed, 3.5)
-            );
+            assert_eq!((f, e, busy), (failed, d, 3.5));
         }
     }
 }

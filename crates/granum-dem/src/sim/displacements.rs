@@ -1,12 +1,16 @@
 //! The two largest displacements of a set of particles since the last
-//! Verlet-list build: what the list test reads, merged over chunks of
-//! particles (threads) or ranks in any order.
+//! Verlet-list build, and the bounding box of the displacements: what the
+//! list test reads, merged over chunks of particles (threads) or ranks in
+//! any order.
+
+use glam::DVec3;
 
 /// The two largest of a set of squared displacements since the last list
-/// build (0 where there are fewer). They are the same values whatever the
-/// order in which the set is visited or split, so merging parts in any
-/// order gives the same bits.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+/// build (0 where there are fewer), and the bounding box of the
+/// displacement vectors where the drift found them. They are the same
+/// values whatever the order in which the set is visited or split, so
+/// merging parts in any order gives the same bits.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Displacements {
     /// The largest squared displacement.
     pub d1: f64,
@@ -14,6 +18,45 @@ pub struct Displacements {
     pub d2: f64,
     /// Some squared displacement was NaN (it is in neither d1 nor d2).
     pub nan: bool,
+    /// The low corner of the displacements' bounding box (+∞ where none
+    /// was added with [`Self::extend`]).
+    pub lo: DVec3,
+    /// The high corner (−∞ where none was added).
+    pub hi: DVec3,
+}
+
+impl Default for Displacements {
+    /// No displacement: zeros, and an empty box.
+    fn default() -> Self {
+        Self {
+            d1: 0.0,
+            d2: 0.0,
+            nan: false,
+            lo: DVec3::splat(f64::INFINITY),
+            hi: DVec3::splat(f64::NEG_INFINITY),
+        }
+    }
+}
+
+/// The smaller of two values as a select (the compiler's `minpd`; a NaN `b`
+/// is not taken).
+#[inline(always)]
+fn lower(a: f64, b: f64) -> f64 {
+    if b < a {
+        b
+    } else {
+        a
+    }
+}
+
+/// The larger of two values as a select (a NaN `b` is not taken).
+#[inline(always)]
+fn higher(a: f64, b: f64) -> f64 {
+    if b > a {
+        b
+    } else {
+        a
+    }
 }
 
 impl Displacements {
@@ -30,16 +73,79 @@ impl Displacements {
         }
     }
 
-    /// The two largest of both sets.
+    /// Widens the bounding box to hold displacement `d` (the squared
+    /// length is added apart, with [`Self::push`]).
+    #[inline(always)]
+    pub fn extend(&mut self, d: DVec3) {
+        self.lo = DVec3::new(
+            lower(self.lo.x, d.x),
+            lower(self.lo.y, d.y),
+            lower(self.lo.z, d.z),
+        );
+        self.hi = DVec3::new(
+            higher(self.hi.x, d.x),
+            higher(self.hi.y, d.y),
+            higher(self.hi.z, d.z),
+        );
+    }
+
+    /// The two largest of both sets, and the box of both.
     pub fn merge(mut self, o: Displacements) -> Displacements {
         self.push(o.d1);
         self.push(o.d2);
         self.nan |= o.nan;
+        self.lo = DVec3::new(
+            lower(self.lo.x, o.lo.x),
+            lower(self.lo.y, o.lo.y),
+            lower(self.lo.z, o.lo.z),
+        );
+        self.hi = DVec3::new(
+            higher(self.hi.x, o.hi.x),
+            higher(self.hi.y, o.hi.y),
+            higher(self.hi.z, o.hi.z),
+        );
         self
     }
 
     /// The sum of the two displacements (not squared).
     pub fn sum(&self) -> f64 {
         self.d1.sqrt() + self.d2.sqrt()
+    }
+
+    /// The centre of the bounding box.
+    pub fn centre(&self) -> DVec3 {
+        0.5 * (self.lo + self.hi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merged_in_any_order_the_same_bits() {
+        let ds = [
+            DVec3::new(0.1, -0.2, 0.05),
+            DVec3::new(-0.3, 0.0, 0.2),
+            DVec3::new(0.02, 0.4, -0.1),
+            DVec3::new(0.0, -0.0, 0.0),
+        ];
+        let part = |v: &[DVec3]| {
+            let mut t = Displacements::default();
+            for &d in v {
+                t.push(d.length_squared());
+                t.extend(d);
+            }
+            t
+        };
+        let all = part(&ds);
+        let split = part(&ds[2..]).merge(part(&ds[..2]));
+        assert_eq!(all, split);
+        assert_eq!(all.lo, DVec3::new(-0.3, -0.2, -0.1));
+        assert_eq!(all.hi, DVec3::new(0.1, 0.4, 0.2));
+        assert_eq!(all.d1, ds[2].length_squared());
+        assert_eq!(all.d2, ds[1].length_squared());
+        // an empty part changes nothing
+        assert_eq!(all.merge(Displacements::default()), all);
     }
 }

@@ -17,9 +17,10 @@ impl Simulation {
     /// displacements since the last build add up to the skin, less 1e-9 of it
     /// for rounding (docs/physics.md §2.1), both as they are and relative to
     /// the centre of their bounding box. Each chunk of the drift returns its
-    /// largest displacement, and its two largest once one exceeds half the
-    /// skin (while none does, no pair can be missing); the shifted test
-    /// takes two more passes, run only when the first says rebuild. All of
+    /// largest displacement and their bounding box, and its two largest once
+    /// one exceeds half the skin (while none does, no pair can be missing);
+    /// the shifted test takes one more pass, run only when the first says
+    /// rebuild. All of
     /// it runs in the chunks' parallel loops: the answer is a maximum, the
     /// same in any order.
     pub(super) fn kick_drift(&mut self, dt: f64, half: f64) -> bool {
@@ -98,24 +99,8 @@ impl Simulation {
         }
         let pos = &self.particles.pos;
         let disp = |k: usize| img.apply(pos[k] - x_ref[k]);
-        let (lo, hi) = chunks_reduce(
-            pool,
-            n,
-            chunk,
-            |a, b| {
-                let (mut lo, mut hi) =
-                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-                for k in a..b {
-                    let d = disp(k);
-                    lo = lo.min(d);
-                    hi = hi.max(d);
-                }
-                (lo, hi)
-            },
-            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-            |(l0, h0), (l1, h1)| (l0.min(l1), h0.max(h1)),
-        );
-        let c = 0.5 * (lo + hi);
+        // the drift found the displacements' bounding box
+        let c = top.centre();
         let top = chunks_reduce(
             pool,
             n,
@@ -187,15 +172,19 @@ fn kick_drift_range(
         return Displacements::default();
     }
     let x_ref = &g.x_ref[lo..lo + m];
-    let disp2 = |j: usize| g.img.apply(pos[j] - x_ref[j]).length_squared();
-    // the largest squared displacement, in a loop the compiler vectorizes
-    // (the select is `maxpd`, exact in any order)
+    let disp = |j: usize| g.img.apply(pos[j] - x_ref[j]);
+    // the largest squared displacement and the box of the displacements, in
+    // a loop the compiler vectorizes (the selects are `maxpd` and `minpd`,
+    // exact in any order)
     let mut top = 0.0f64;
     let mut nan = false;
+    let mut bounds = Displacements::default();
     for j in 0..m {
-        let d = disp2(j);
+        let v = disp(j);
+        let d = v.length_squared();
         top = if d > top { d } else { top };
         nan |= d.is_nan();
+        bounds.extend(v);
     }
     if top <= g.lim {
         // no particle of the chunk moved half the skin: if another chunk's
@@ -205,14 +194,12 @@ fn kick_drift_range(
             d1: top,
             d2: 0.0,
             nan,
+            ..bounds
         };
     }
-    let mut t = Displacements {
-        nan,
-        ..Displacements::default()
-    };
+    let mut t = Displacements { nan, ..bounds };
     for j in 0..m {
-        t.push(disp2(j));
+        t.push(disp(j).length_squared());
     }
     t
 }

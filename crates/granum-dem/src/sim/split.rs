@@ -110,24 +110,12 @@ impl Simulation {
 
     /// The displacements since the last list build found by the last
     /// [`Self::begin_step`], over the particles it moved (a rank's own): the
-    /// largest, and the second largest where the largest exceeds half the
-    /// skin (else possibly 0; merged over ranks in any order, they decide
-    /// [`list_stale`] as one process's would).
+    /// largest, the second largest where the largest exceeds half the skin
+    /// (else possibly 0), and their bounding box; merged over ranks in any
+    /// order, they decide [`list_stale`] as one process's would, the box
+    /// giving the shifted test's centre.
     pub fn last_displacements(&self) -> Displacements {
         self.last_top
-    }
-
-    /// The bounding box (low, high corners) of the displacements since the
-    /// last list build of the particles in `range`.
-    pub fn displacement_bounds(&self, range: Range<usize>) -> (DVec3, DVec3) {
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        for k in range {
-            let d = self.displacement(k);
-            lo = lo.min(d);
-            hi = hi.max(d);
-        }
-        (lo, hi)
     }
 
     /// The two largest squared displacements since the last list build of
