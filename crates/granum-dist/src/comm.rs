@@ -39,8 +39,10 @@ pub trait Comm {
     /// [`Self::all_to_all`] where this rank knows the length of each
     /// message it receives (`lens[r]` bytes from rank r): over MPI one
     /// collective instead of two (the lengths need no exchange). A message
-    /// of another length is a bug of the caller: an error here, an abort
-    /// over MPI.
+    /// of another length is a bug of the caller: an error here; over MPI a
+    /// longer one aborts (a truncated receive) and a shorter one is not
+    /// seen, so a caller whose lengths could disagree puts a count in the
+    /// message and checks it.
     fn all_to_all_sized(
         &self,
         out: Vec<Vec<u8>>,

@@ -507,9 +507,15 @@ impl DistSim {
             .iter()
             .enumerate()
             .map(|(r, idx)| {
-                let mut w = Writer(Vec::with_capacity(STATUS_BYTES + idx.len() * REFRESH_BYTES));
+                let mut w = Writer(Vec::with_capacity(
+                    STATUS_BYTES + 4 + idx.len() * REFRESH_BYTES,
+                ));
                 put_status(&mut w, error.is_some(), mine, busy);
                 if r != me {
+                    // the count, checked by the receiver: the lengths are
+                    // not exchanged, so two ranks that disagree on the
+                    // listed ghosts must not go unnoticed
+                    w.u32(idx.len() as u32);
                     put_motions(&mut w, p, idx);
                 }
                 w.0
@@ -525,7 +531,7 @@ impl DistSim {
                     + if r == me {
                         0
                     } else {
-                        idx.len() * REFRESH_BYTES
+                        4 + idx.len() * REFRESH_BYTES
                     }
             })
             .collect();
@@ -543,6 +549,13 @@ impl DistSim {
             }
             merged = merged.merge(d);
             if r != me {
+                let sent = rd.u32() as usize;
+                assert_eq!(
+                    sent,
+                    self.active_recv[r].len(),
+                    "rank {me}: rank {r} refreshed {sent} ghosts where {} were listed here",
+                    self.active_recv[r].len()
+                );
                 take_motions(&mut self.local, &mut rd, &self.active_recv[r]);
             }
         }
