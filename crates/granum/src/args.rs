@@ -479,9 +479,10 @@ pub struct RanksBenchArgs {
     /// tests).
     #[arg(long, default_value_t = 101, value_parser = clap::value_parser!(u64).range(1..))]
     pub chunk: u64,
-    /// Gather the particles and the diagnostics on every rank every this
-    /// many steps, as a run does for its time-series rows (202 = 2 x 101: about one row per time unit of the
-    /// study's presets); a multiple of --chunk is used.
+    /// Every this many steps, what a run does for a time-series row: gather
+    /// the particles and the contacts' diagnostics terms on every rank, and
+    /// sum the diagnostics (one process too) (202 = 2 x 101: about one row
+    /// per time unit of the study's presets); a multiple of --chunk is used.
     #[arg(long, default_value_t = 202, value_parser = clap::value_parser!(u64).range(1..))]
     pub sync_every: u64,
     /// Threads per rank.

@@ -120,8 +120,10 @@ fn measure(a: &RanksBenchArgs, ranks: &Ranks) -> Result<()> {
         left -= k;
         since_sync += k;
         if since_sync >= a.sync_every {
-            // what a run gathers for a time-series row
+            // what a run does for a time-series row: the gather (ranks)
+            // and the diagnostics (every engine)
             engine.sync_rows()?;
+            std::hint::black_box(engine.diagnostics());
             since_sync = 0;
         }
     }
