@@ -275,13 +275,23 @@ impl Cells<'_> {
                 } else if self.in_cell_order {
                     self.cell_runs::<L>(&per, c, [cx, cy, cz], out);
                 } else if inside {
-                    for &off in &offsets {
-                        self.cell_pair(c, (c as isize + off) as usize, out);
+                    // each pair of cells once, from the lower one: the cell
+                    // itself, then its 13 later neighbours (the positive
+                    // offsets, after the cell's own at 13)
+                    self.cell_self(c, out);
+                    for &off in &offsets[14..] {
+                        self.cell_cross(c, (c as isize + off) as usize, out);
                     }
                 } else {
+                    // the distinct neighbours, each pair of cells once
+                    // (the relation is symmetric)
                     let (cells, m) = grid.neighbour_cells([cx, cy, cz]);
                     for &d in &cells[..m] {
-                        self.cell_pair(c, d, out);
+                        if d == c {
+                            self.cell_self(c, out);
+                        } else if d > c {
+                            self.cell_cross(c, d, out);
+                        }
                     }
                 }
             }
@@ -367,7 +377,7 @@ impl Cells<'_> {
 
     /// Appends the pairs of particle `a` with the particles `run` (all after
     /// it; with `WRAP` the differences take the minimum image, else they need
-    /// none): the tests of [`Self::cell_pair`], four candidates at a time in
+    /// none): the tests of [`Self::pair_loop`], four candidates at a time in
     /// lanes (the same operations per lane: the same pairs), the lanes past
     /// the run's end masked off, then the pairs of the hits.
     #[inline(always)]
@@ -429,20 +439,43 @@ impl Cells<'_> {
         }
     }
 
-    /// Appends the pairs between the particles of cell `c` and of cell `d`,
-    /// in the order particle of c, particle of d.
+    /// Appends the pairs within cell `c` (each once: the higher index of
+    /// the two is the partner), in the order of its particles.
     #[inline(always)]
-    fn cell_pair(&self, c: usize, d: usize, out: &mut Vec<[u32; 2]>) {
-        // larger cell pairs take the branchy loop (few of their candidates hit)
-        const BRANCH_FREE_MAX: usize = 256;
-        let (start, members) = (self.start, self.members);
-        let (pos, radius, kind, id) = (self.pos, self.radius, self.kind, self.id);
-        let (img, skin) = (self.img, self.skin);
-        let own = &members[start[c] as usize..start[c + 1] as usize];
+    fn cell_self(&self, c: usize, out: &mut Vec<[u32; 2]>) {
+        let all = self.members_of(c);
         // a cell's members ascend: those from `lead` on pair only with
         // higher indices, none of which is wanted
-        let own = &own[..own.partition_point(|&a| (a as usize) < self.lead)];
-        let other = &members[start[d] as usize..start[d + 1] as usize];
+        let own = &all[..all.partition_point(|&a| (a as usize) < self.lead)];
+        self.pair_loop::<true>(own, all, out);
+    }
+
+    /// Appends the pairs between cell `c` and another cell `d` (each pair
+    /// of cells visited once: every pair of their particles is a
+    /// candidate), but none of two particles from `lead` on.
+    #[inline(always)]
+    fn cell_cross(&self, c: usize, d: usize, out: &mut Vec<[u32; 2]>) {
+        let (cs, ds) = (self.members_of(c), self.members_of(d));
+        let split = |v: &[u32]| v.partition_point(|&a| (a as usize) < self.lead);
+        let (kc, kd) = (split(cs), split(ds));
+        self.pair_loop::<false>(&cs[..kc], ds, out);
+        self.pair_loop::<false>(&cs[kc..], &ds[..kd], out);
+    }
+
+    /// The particles of cell `c`, ascending.
+    #[inline(always)]
+    fn members_of(&self, c: usize) -> &[u32] {
+        &self.members[self.start[c] as usize..self.start[c + 1] as usize]
+    }
+
+    /// Appends the pairs (a of `own`, b of `other`) within the list's cutoff,
+    /// not both fixed, and with `ORDERED` only those with b > a.
+    #[inline(always)]
+    fn pair_loop<const ORDERED: bool>(&self, own: &[u32], other: &[u32], out: &mut Vec<[u32; 2]>) {
+        // larger cell pairs take the branchy loop (few of their candidates hit)
+        const BRANCH_FREE_MAX: usize = 256;
+        let (pos, radius, kind, id) = (self.pos, self.radius, self.kind, self.id);
+        let (img, skin) = (self.img, self.skin);
         if other.is_empty() || own.is_empty() {
             return;
         }
@@ -454,7 +487,7 @@ impl Cells<'_> {
                 let fa = kind[a] == Kind::Fixed;
                 for &b in other {
                     let b = b as usize;
-                    if b <= a || (fa && kind[b] == Kind::Fixed) {
+                    if (ORDERED && b <= a) || (fa && kind[b] == Kind::Fixed) {
                         continue;
                     }
                     let cut = ra + radius[b] + skin;
@@ -481,8 +514,9 @@ impl Cells<'_> {
                 let b = b as usize;
                 let cut = ra + radius[b] + skin;
                 let dx = img.apply(xa - pos[b]);
-                let hit =
-                    (b > a) & !(fa & (kind[b] == Kind::Fixed)) & (dx.length_squared() < cut * cut);
+                let hit = (!ORDERED | (b > a))
+                    & !(fa & (kind[b] == Kind::Fixed))
+                    & (dx.length_squared() < cut * cut);
                 let (pp, ii) = if id[a] < id[b] { (a, b) } else { (b, a) };
                 spare[len].write([pp as u32, ii as u32]);
                 len += hit as usize;
@@ -762,6 +796,55 @@ mod tests {
         let order = NeighborList::cell_order(&p, &domain, 0.2);
         p.permute(&order);
         (p, domain)
+    }
+
+    /// Every candidate pair by brute force: not both fixed, centres closer
+    /// than r_a + r_b + skin (minimum image), at least one index below
+    /// `lead`; as (lower id, higher id) index pairs, sorted.
+    fn brute_force(p: &Particles, domain: &Domain, skin: f64, lead: usize) -> Vec<[u32; 2]> {
+        let img = domain.image();
+        let mut v = Vec::new();
+        for a in 0..p.len() {
+            for b in a + 1..p.len() {
+                if a >= lead && b >= lead {
+                    continue;
+                }
+                if p.kind[a] == Kind::Fixed && p.kind[b] == Kind::Fixed {
+                    continue;
+                }
+                let cut = p.radius[a] + p.radius[b] + skin;
+                if img.apply(p.pos[a] - p.pos[b]).length_squared() < cut * cut {
+                    let (pp, ii) = if p.id[a] < p.id[b] { (a, b) } else { (b, a) };
+                    v.push([pp as u32, ii as u32]);
+                }
+            }
+        }
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn the_general_loop_lists_the_pairs_of_a_brute_force_search() {
+        // particles out of cell order (reversed, then every third moved to
+        // the front), all leading and 40 % leading; 5+ cells along the
+        // periodic y and 2 (the boundary path, every neighbour distinct)
+        for ly in [9.0, 2.7] {
+            let (mut p, domain) = sorted_cloud(2500, ly);
+            let mut order: Vec<usize> = (0..p.len()).rev().filter(|k| k % 3 == 0).collect();
+            order.extend((0..p.len()).rev().filter(|k| k % 3 != 0));
+            p.permute(&order);
+            let bins = CellBins::new(&p, &domain, 0.2);
+            assert!(!bins.in_cell_order);
+            for lead in [p.len(), 1000] {
+                let mut l = NeighborList::new(0.2);
+                l.build_binned_led(&p, &domain, &bins, None, lead);
+                let mut got = l.pairs.clone();
+                got.sort_unstable();
+                let want = brute_force(&p, &domain, 0.2, lead);
+                assert!(want.len() > 2000, "{} pairs", want.len());
+                assert_eq!(got, want, "ly = {ly}, lead = {lead}");
+            }
+        }
     }
 
     #[test]
