@@ -5,8 +5,9 @@
 //! 1. every rank kicks and drifts its particles ([`Simulation::begin_step`]);
 //! 2. one all-to-all sends each ghost's new position, velocity and angular
 //!    velocity from its owner, with each rank's status (the two largest
-//!    displacements of its own particles since the list build, and an
-//!    error, if its last step failed); every rank merges the statuses the
+//!    displacements of its own particles since the list build and their
+//!    bounding box, and whether its last step failed: the error's text
+//!    follows in a second round); every rank merges the statuses the
 //!    same way, so all decide alike whether the Verlet list is still
 //!    complete, and all stop, naming the rank, when one failed;
 //! 3. when the list is stale, particles move to the rank whose slab now
@@ -968,8 +969,8 @@ fn take_motions(local: &mut Simulation, rd: &mut Reader, idx: &[u32]) {
 
 /// A rank's status: whether its last step failed (the error's text goes
 /// in a second round, only then: [`DistSim::failure`]), its particles' two
-/// largest displacements, and its compute seconds since the slabs were
-/// cut. [`STATUS_BYTES`] long.
+/// largest displacements and their bounding box, and its compute seconds
+/// since the slabs were cut. [`STATUS_BYTES`] long.
 fn put_status(w: &mut Writer, failed: bool, d: Displacements, busy: f64) {
     w.u8(failed as u8);
     w.f64(d.d1);

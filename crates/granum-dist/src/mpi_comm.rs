@@ -28,9 +28,7 @@ impl MpiComm {
             _universe: universe,
         })
     }
-}
 
-impl MpiComm {
     /// The MPI counts of messages `out`.
     fn counts(&self, out: &[Vec<u8>]) -> Result<Vec<Count>, CommError> {
         assert_eq!(out.len(), self.size(), "one message per rank");
@@ -135,13 +133,7 @@ impl Comm for MpiComm {
     /// [`Comm::all_to_all`].
     fn all_gather(&self, mine: &[u8]) -> Result<Vec<Vec<u8>>, CommError> {
         let n = self.size();
-        let count = Count::try_from(mine.len()).map_err(|_| CommError {
-            rank: self.rank(),
-            message: format!(
-                "a message of {} bytes exceeds MPI's count range",
-                mine.len()
-            ),
-        })?;
+        let count = self.counts_of(std::iter::once(mine.len()))?[0];
         let mut counts: Vec<Count> = vec![0; n];
         self.world.all_gather_into(&count, &mut counts[..]);
         let at = offsets(&counts).ok_or_else(|| CommError {
