@@ -10,8 +10,9 @@
 # MPI build: cargo build --release -p granum --features mpi. Prints each
 # run's lines of `granum bench ranks` and each round's ratios
 # (2 ranks x 1 thread) / (1 rank x 2 threads), with the slabs cut again by
-# the ranks' speed (as a run does) and by particle count only; the digests
-# must agree.
+# the ranks' speed and by particle count only (as a run does); the digests
+# must agree. Ends with the medians of the ratios and the ratios of the
+# fastest runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 STATE=${1:?give a stage file or a LAMMPS data file}
@@ -30,6 +31,8 @@ mpi2() {
   OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 \
     mpirun --bind-to "$BIND" -n 2 "$BIN" bench ranks "${SRC[@]}" --steps "$STEPS" --threads 1 "$@"
 }
+# each round's three rates, for the summary at the end
+RATES=()
 for r in $(seq 1 "$ROUNDS"); do
   a=$("$BIN" bench ranks "${SRC[@]}" --steps "$STEPS" --threads 2)
   b=$(mpi2 --balance time)
@@ -40,4 +43,17 @@ for r in $(seq 1 "$ROUNDS"); do
   echo "$c" | sed 's/^/  /'
   ra=$(echo "$a" | rate); rb=$(echo "$b" | rate); rc=$(echo "$c" | rate)
   python3 -c "print(f'  ratio (2 ranks x 1) / (1 rank x 2 threads): slabs by speed {$rb / $ra:.3f}, by count {$rc / $ra:.3f}')"
+  RATES+=("$ra,$rb,$rc")
 done
+# the medians of the rounds' ratios, and the ratio of each variant's
+# fastest run to the threaded run's fastest
+python3 - "${RATES[@]}" <<'PY'
+import statistics, sys
+rows = [tuple(map(float, a.split(","))) for a in sys.argv[1:]]
+speed = [b / a for a, b, _ in rows]
+count = [c / a for a, _, c in rows]
+best = [max(col) for col in zip(*rows)]
+print(f"summary over {len(rows)} rounds: median ratio slabs by speed {statistics.median(speed):.3f}, "
+      f"by count {statistics.median(count):.3f} ({sum(x >= 0.9 for x in count)} rounds at 0.9 or above); "
+      f"fastest runs: by speed {best[1] / best[0]:.3f}, by count {best[2] / best[0]:.3f}")
+PY
