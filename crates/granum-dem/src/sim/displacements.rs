@@ -59,6 +59,23 @@ fn higher(a: f64, b: f64) -> f64 {
     }
 }
 
+/// [`lower`] and [`higher`] per component: the corners of the box of two.
+#[inline(always)]
+fn corners(lo: DVec3, hi: DVec3, b_lo: DVec3, b_hi: DVec3) -> (DVec3, DVec3) {
+    (
+        DVec3::new(
+            lower(lo.x, b_lo.x),
+            lower(lo.y, b_lo.y),
+            lower(lo.z, b_lo.z),
+        ),
+        DVec3::new(
+            higher(hi.x, b_hi.x),
+            higher(hi.y, b_hi.y),
+            higher(hi.z, b_hi.z),
+        ),
+    )
+}
+
 impl Displacements {
     /// Adds one squared displacement.
     #[inline(always)]
@@ -77,16 +94,7 @@ impl Displacements {
     /// length is added apart, with [`Self::push`]).
     #[inline(always)]
     pub fn extend(&mut self, d: DVec3) {
-        self.lo = DVec3::new(
-            lower(self.lo.x, d.x),
-            lower(self.lo.y, d.y),
-            lower(self.lo.z, d.z),
-        );
-        self.hi = DVec3::new(
-            higher(self.hi.x, d.x),
-            higher(self.hi.y, d.y),
-            higher(self.hi.z, d.z),
-        );
+        (self.lo, self.hi) = corners(self.lo, self.hi, d, d);
     }
 
     /// The two largest of both sets, and the box of both.
@@ -94,16 +102,7 @@ impl Displacements {
         self.push(o.d1);
         self.push(o.d2);
         self.nan |= o.nan;
-        self.lo = DVec3::new(
-            lower(self.lo.x, o.lo.x),
-            lower(self.lo.y, o.lo.y),
-            lower(self.lo.z, o.lo.z),
-        );
-        self.hi = DVec3::new(
-            higher(self.hi.x, o.hi.x),
-            higher(self.hi.y, o.hi.y),
-            higher(self.hi.z, o.hi.z),
-        );
+        (self.lo, self.hi) = corners(self.lo, self.hi, o.lo, o.hi);
         self
     }
 
