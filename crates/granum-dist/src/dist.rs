@@ -155,7 +155,7 @@ impl Default for TimeBalance {
 }
 
 /// Bytes of one ghost's refresh: position, velocity, angular velocity.
-const REFRESH_BYTES: usize = 72;
+pub(crate) const REFRESH_BYTES: usize = 72;
 
 /// Bytes of a rank's status ([`put_status`]).
 const STATUS_BYTES: usize = 74;
@@ -364,6 +364,12 @@ impl DistSim {
                 .map(|(_, s)| s.len() * REFRESH_BYTES)
                 .sum(),
         }
+    }
+
+    /// How many ghosts of each rank (by rank) this rank's Verlet list
+    /// holds: what that rank refreshes here every step.
+    pub fn listed_ghosts(&self) -> Vec<usize> {
+        self.active_recv.iter().map(Vec::len).collect()
     }
 
     /// Every rank's counts, by rank (collective).

@@ -38,8 +38,10 @@ pub struct Plan {
     pub view_bytes: usize,
 }
 
-/// A rank that only knows its number: enough to build its share, which
-/// needs no message.
+/// A rank that only knows its number: enough to build its share. The one
+/// exchange of a build (each rank tells the owners which of its ghosts its
+/// list holds) brings it nothing; [`plan`] adds those up over the ranks
+/// instead.
 struct Counting {
     rank: usize,
     size: usize,
@@ -53,10 +55,7 @@ impl Comm for Counting {
         self.size
     }
     fn all_to_all(&self, _: Vec<Vec<u8>>) -> Result<Vec<Vec<u8>>, CommError> {
-        Err(CommError {
-            rank: self.rank,
-            message: "a counted rank sends nothing".into(),
-        })
+        Ok(vec![Vec::new(); self.size])
     }
 }
 
@@ -76,6 +75,8 @@ pub fn plan(
     let mut out = Vec::with_capacity(ranks);
     let mut widths = Vec::new();
     let mut depth = 0.0;
+    // the ghosts of each rank that the others' lists hold
+    let mut listed = vec![0usize; ranks];
     for rank in 0..ranks {
         let d = DistSim::new(
             Rc::new(Counting { rank, size: ranks }),
@@ -89,14 +90,20 @@ pub fn plan(
             axis,
         )?;
         let c = d.counts();
+        for (o, n) in d.listed_ghosts().into_iter().enumerate() {
+            listed[o] += n;
+        }
         out.push(RankPlan {
             owned: c.owned,
             ghosts: c.ghosts,
-            refresh_bytes: c.refresh_bytes,
+            refresh_bytes: 0,
             engine_bytes: d.local().memory_bytes(),
         });
         widths = d.slabs().widths();
         depth = d.ghost_depth();
+    }
+    for (r, n) in out.iter_mut().zip(listed) {
+        r.refresh_bytes = n * crate::dist::REFRESH_BYTES;
     }
     let contacts = state.pair_history.len() + state.wall_history.len();
     Ok(Plan {

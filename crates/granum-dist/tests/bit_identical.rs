@@ -174,6 +174,35 @@ fn ranks_and_threads_give_the_one_process_bits() {
     }
 }
 
+/// The counted decomposition (`bench decomposition`) holds what ranks
+/// built from the same state hold and send.
+#[test]
+fn the_counted_decomposition_is_what_the_ranks_hold() {
+    let (start, _, _) = start_and_one_process_bits();
+    for ranks in [2, 3] {
+        let (cfg, _, species, walls) = setup(1);
+        let plan = granum_dist::plan::plan(&cfg, &start, &species, &walls, 1, ranks).unwrap();
+        let got = LocalComm::run(ranks, |c| {
+            let (cfg, _, species, walls) = setup(1);
+            let d =
+                DistSim::new(std::rc::Rc::new(c), cfg, start.clone(), species, walls, 1).unwrap();
+            (d.counts(), d.local().memory_bytes())
+        });
+        for (r, (c, bytes)) in got.iter().enumerate() {
+            let p = plan.ranks[r];
+            assert!(
+                c.refresh_bytes > 0,
+                "{ranks} ranks: rank {r} refreshes ghosts"
+            );
+            assert_eq!(
+                (p.owned, p.ghosts, p.refresh_bytes, p.engine_bytes),
+                (c.owned, c.ghosts, c.refresh_bytes, *bytes),
+                "{ranks} ranks: rank {r}"
+            );
+        }
+    }
+}
+
 #[test]
 fn slabs_cut_again_by_speed_keep_the_one_process_bits() {
     // rank 1 reports 1.5 times the others' time per particle-step: the cut

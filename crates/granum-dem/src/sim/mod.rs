@@ -395,7 +395,12 @@ impl Simulation {
         let contacts = b(&self.pairs)
             + b(&self.touching)
             + self.springs.bytes()
-            + self.spare.bytes()
+            // a rank's spare set grows to the springs' size at its first step
+            + if self.owned.is_some() {
+                self.spare.bytes().max(self.springs.bytes())
+            } else {
+                self.spare.bytes()
+            }
             + b(&self.gath)
             + b(&self.couple)
             + b(&self.wall_slots)
