@@ -53,21 +53,6 @@ pub trait Comm {
         Ok(back)
     }
 
-    /// [`Self::all_to_all_sized`] with `work` done while the messages
-    /// travel. `work` is given a `poll` to call now and then: over MPI a
-    /// transfer in flight moves on only inside MPI's calls, so a rank that
-    /// computes without polling makes its peers wait for its data. Here the
-    /// work comes first, then the exchange.
-    fn all_to_all_sized_while(
-        &self,
-        out: Vec<Vec<u8>>,
-        lens: &[usize],
-        work: &mut dyn FnMut(&mut dyn FnMut()),
-    ) -> Result<Vec<Vec<u8>>, CommError> {
-        work(&mut || {});
-        self.all_to_all_sized(out, lens)
-    }
-
     /// [`Self::all_gather`] where every rank sends `mine.len()` bytes.
     fn all_gather_sized(&self, mine: &[u8]) -> Result<Vec<Vec<u8>>, CommError> {
         let back = self.all_gather(mine)?;

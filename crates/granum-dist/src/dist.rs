@@ -411,18 +411,10 @@ impl DistSim {
                 None => self.local.begin_step(),
             };
             let t0 = std::time::Instant::now();
-            let (stale, ahead) = match self.refresh(began.err(), left == 0) {
-                Ok(r) => r,
-                Err(e) => {
-                    self.local.undo_interior();
-                    return Err(e);
-                }
-            };
+            let stale = self.refresh(began.err())?;
             let t1 = std::time::Instant::now();
-            // the interior pass made meanwhile counts as forces
-            self.seconds.0 += (t1 - t0).as_secs_f64() - ahead;
+            self.seconds.0 += (t1 - t0).as_secs_f64();
             if stale {
-                self.local.undo_interior();
                 if let Some(slabs) = self.rebalanced() {
                     self.slabs = slabs;
                     self.migrate()?;
@@ -503,15 +495,8 @@ impl DistSim {
     }
 
     /// Phase 2: the ghosts' motion from their owners and every rank's
-    /// status, and meanwhile (unless this rank failed) the pairs of two own
-    /// particles ([`Simulation::interior_forces`], with `keep_couples`);
-    /// returns whether the Verlet list is stale and the seconds of that
-    /// pass (collective).
-    fn refresh(
-        &mut self,
-        error: Option<DemError>,
-        keep_couples: bool,
-    ) -> Result<(bool, f64), DistError> {
+    /// status; returns whether the Verlet list is stale (collective).
+    fn refresh(&mut self, error: Option<DemError>) -> Result<bool, DistError> {
         let me = self.comm.rank();
         let mine = self.local.last_displacements();
         // the speed balance's clock, read only where it is on
@@ -557,17 +542,7 @@ impl DistSim {
                     }
             })
             .collect();
-        let comm = Rc::clone(&self.comm);
-        let ahead = error.is_none();
-        let local = &mut self.local;
-        let mut worked = 0.0;
-        let back = comm.all_to_all_sized_while(out, &lens, &mut |poll| {
-            if ahead {
-                let t = std::time::Instant::now();
-                local.interior_forces(keep_couples, poll);
-                worked = t.elapsed().as_secs_f64();
-            }
-        })?;
+        let back = self.comm.all_to_all_sized(out, &lens)?;
         let mut merged = Displacements::default();
         let mut failed = None;
         self.peers_busy.resize(back.len(), 0.0);
@@ -616,7 +591,7 @@ impl DistSim {
         if let Some(e) = shifted_err {
             return Err(e);
         }
-        Ok((stale, worked))
+        Ok(stale)
     }
 
     /// Every ghost's position, velocity and angular velocity from its owner,

@@ -66,45 +66,16 @@ impl Comm for LocalComm {
         self.to.len()
     }
     fn all_to_all(&self, out: Vec<Vec<u8>>) -> Result<Vec<Vec<u8>>, CommError> {
-        self.send_all(out)?;
-        self.receive_all()
-    }
-
-    /// The messages leave first, the work runs while they wait in the
-    /// channels, then this rank takes its own.
-    fn all_to_all_sized_while(
-        &self,
-        out: Vec<Vec<u8>>,
-        lens: &[usize],
-        work: &mut dyn FnMut(&mut dyn FnMut()),
-    ) -> Result<Vec<Vec<u8>>, CommError> {
-        self.send_all(out)?;
-        work(&mut || {});
-        let back = self.receive_all()?;
-        crate::comm::check_lens(self.rank, &back, lens)?;
-        Ok(back)
-    }
-}
-
-impl LocalComm {
-    fn gone(&self, what: &str, r: usize) -> CommError {
-        CommError {
+        assert_eq!(out.len(), self.size(), "one message per rank");
+        let gone = |what: &str, r: usize| CommError {
             rank: self.rank,
             message: format!("rank {r} is gone ({what})"),
-        }
-    }
-
-    fn send_all(&self, out: Vec<Vec<u8>>) -> Result<(), CommError> {
-        assert_eq!(out.len(), self.size(), "one message per rank");
+        };
         for (d, m) in out.into_iter().enumerate() {
-            self.to[d].send(m).map_err(|_| self.gone("send", d))?;
+            self.to[d].send(m).map_err(|_| gone("send", d))?;
         }
-        Ok(())
-    }
-
-    fn receive_all(&self) -> Result<Vec<Vec<u8>>, CommError> {
         (0..self.size())
-            .map(|s| self.from[s].recv().map_err(|_| self.gone("receive", s)))
+            .map(|s| self.from[s].recv().map_err(|_| gone("receive", s)))
             .collect()
     }
 }

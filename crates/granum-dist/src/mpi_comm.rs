@@ -54,43 +54,26 @@ impl MpiComm {
         send_counts: &[Count],
         recv_counts: &[Count],
     ) -> Result<Vec<Vec<u8>>, CommError> {
-        let (send, mut recv, sd, rd) = self.buffers(out, send_counts, recv_counts)?;
-        {
-            let part = Partition::new(&send[..], send_counts, &sd[..]);
-            let mut part_mut = PartitionMut::new(&mut recv[..], recv_counts, &rd[..]);
-            self.world.all_to_all_varcount_into(&part, &mut part_mut);
-        }
-        Ok(split(&recv, recv_counts, &rd))
-    }
-
-    /// The messages in one send buffer, a receive buffer for the counts,
-    /// and both sides' offsets.
-    #[allow(clippy::type_complexity)]
-    fn buffers(
-        &self,
-        out: &[Vec<u8>],
-        send_counts: &[Count],
-        recv_counts: &[Count],
-    ) -> Result<(Vec<u8>, Vec<u8>, Vec<Count>, Vec<Count>), CommError> {
         let send: Vec<u8> = out.concat();
         let total: usize = recv_counts.iter().map(|&c| c as usize).sum();
+        let mut recv = vec![0u8; total];
         let total_err = || CommError {
             rank: self.rank(),
             message: "the messages of one exchange exceed MPI's count range (2 GiB)".into(),
         };
         let sd = offsets(send_counts).ok_or_else(total_err)?;
         let rd = offsets(recv_counts).ok_or_else(total_err)?;
-        Ok((send, vec![0u8; total], sd, rd))
+        {
+            let part = Partition::new(&send[..], send_counts, &sd[..]);
+            let mut part_mut = PartitionMut::new(&mut recv[..], recv_counts, &rd[..]);
+            self.world.all_to_all_varcount_into(&part, &mut part_mut);
+        }
+        Ok(recv_counts
+            .iter()
+            .zip(&rd)
+            .map(|(&c, &at)| recv[at as usize..(at + c) as usize].to_vec())
+            .collect())
     }
-}
-
-/// The received messages, by source rank.
-fn split(recv: &[u8], counts: &[Count], at: &[Count]) -> Vec<Vec<u8>> {
-    counts
-        .iter()
-        .zip(at)
-        .map(|(&c, &a)| recv[a as usize..(a + c) as usize].to_vec())
-        .collect()
 }
 
 /// Each block's offset, None where the total exceeds MPI's count range.
@@ -131,41 +114,6 @@ impl Comm for MpiComm {
         let send_counts = self.counts(&out)?;
         let recv_counts = self.counts_of(lens.iter().copied())?;
         self.varcount(&out, &send_counts, &recv_counts)
-    }
-
-    /// `MPI_Ialltoallv`, `work` meanwhile, its `poll` an `MPI_Test`.
-    fn all_to_all_sized_while(
-        &self,
-        out: Vec<Vec<u8>>,
-        lens: &[usize],
-        work: &mut dyn FnMut(&mut dyn FnMut()),
-    ) -> Result<Vec<Vec<u8>>, CommError> {
-        let send_counts = self.counts(&out)?;
-        let recv_counts = self.counts_of(lens.iter().copied())?;
-        let (send, mut recv, sd, rd) = self.buffers(&out, &send_counts, &recv_counts)?;
-        {
-            let part = Partition::new(&send[..], &send_counts[..], &sd[..]);
-            let mut part_mut = PartitionMut::new(&mut recv[..], &recv_counts[..], &rd[..]);
-            mpi::request::scope(|scope| {
-                let mut req = Some(self.world.immediate_all_to_all_varcount_into(
-                    scope,
-                    &part,
-                    &mut part_mut,
-                ));
-                let mut poll = || {
-                    if let Some(r) = req.take() {
-                        if let Err(r) = r.test() {
-                            req = Some(r);
-                        }
-                    }
-                };
-                work(&mut poll);
-                if let Some(r) = req {
-                    r.wait();
-                }
-            });
-        }
-        Ok(split(&recv, &recv_counts, &rd))
     }
 
     /// `MPI_Allgather` of the bytes alone: every rank sends as many.

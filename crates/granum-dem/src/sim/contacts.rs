@@ -77,21 +77,10 @@ impl Simulation {
     /// order that depends neither on how the particles are stored nor on how
     /// the list was built).
     pub(super) fn slots_in<'a>(&'a self, order: &'a [u32]) -> impl Iterator<Item = usize> + 'a {
-        let (ps, n) = (&self.p_start, self.particles.len());
-        let groups = if self.owned.is_some() { 2 } else { 1 };
-        let (p, pairs) = (&self.particles, &self.pairs);
-        order.iter().flat_map(move |&a| {
-            let mut run = Vec::new();
-            super::rebuild::for_p_slots(
-                ps,
-                n,
-                groups,
-                a as usize,
-                |k| p.id[pairs[k][1] as usize],
-                |k| run.push(k),
-            );
-            run
-        })
+        let ps = &self.p_start;
+        order
+            .iter()
+            .flat_map(move |&a| ps[a as usize] as usize..ps[a as usize + 1] as usize)
     }
 
     /// Calls `f` for every active contact: particle pairs by the id of P,

@@ -15,7 +15,6 @@ use crate::particles::{Kind, Particles};
 use crate::species::SpeciesTable;
 use crate::walls::FlatWall;
 use glam::DVec3;
-use std::ops::Range;
 
 impl Simulation {
     /// Zeroes and recomputes every force and torque; with `kick = Some(Δt/2)`
@@ -27,118 +26,9 @@ impl Simulation {
     /// [`Self::run`] call needs them: [`Self::for_each_contact`] reads them
     /// between calls), else 24 bytes per contact and step are not written.
     pub(super) fn compute_forces(&mut self, kick: Option<f64>, couples: bool) -> bool {
-        // a rank's springs then change in place: its spare set must be
-        // zeroed again before a split pass
-        self.spare_ready = false;
-        let overlap = self.pair_pass(0..self.pairs.len(), couples, false);
-        overlap | self.gather_pass(kick)
-    }
-
-    /// The pair kernel over the slots `range`: results into their gather
-    /// places, springs stepped; with `split` the springs are read from
-    /// `springs` and stored into `spare` (a rank's step, which swaps them
-    /// at its end: [`Self::split_step_end`]). Returns the check flag.
-    pub(super) fn pair_pass(&mut self, range: Range<usize>, couples: bool, split: bool) -> bool {
-        if range.is_empty() {
-            return false;
-        }
-        if split && !(self.spare_ready && self.spare.same_shape(&self.springs)) {
-            // zero in every slot, as `springs` is where nothing touches
-            self.spare.zeroed_like(&self.springs);
-            self.spare_ready = true;
-        }
         let pool = self.pool.as_deref();
         let dt = self.cfg.dt;
         let img = self.cfg.domain.image();
-        let lim_min = self
-            .cfg
-            .max_overlap_fraction
-            .min(self.cfg.max_overlap_fraction_fixed);
-        let Particles {
-            pos,
-            vel,
-            omega,
-            radius,
-            species: spc,
-            ..
-        } = &self.particles;
-        let species = &self.species;
-        let pairs = &self.pairs[range.clone()];
-        let base = range.start;
-        let st = Shared::new(&mut self.touching[range.clone()]);
-        let (sh, from) = if split {
-            (self.spare.shared(), Some(self.springs.shared()))
-        } else {
-            (self.springs.shared(), None)
-        };
-        let sg = Shared::new(&mut self.gath);
-        let place = &self.place[range.clone()];
-        let sc = Shared::new(if couples && !self.couple.is_empty() {
-            &mut self.couple[range.clone()]
-        } else {
-            &mut []
-        });
-        let inp = PairInputs {
-            pos,
-            vel,
-            omega,
-            radius,
-            img,
-            dt,
-            lim_min,
-        };
-        let uniform = self.uniform.as_ref();
-        let kernel = self.kernel;
-        let chunk = chunk_len(pairs.len(), self.cfg.threads, PAIR_CHUNK);
-        chunks(pool, pairs.len(), chunk, |lo, hi| {
-            // SAFETY: chunks are disjoint
-            let (t, mut hs, mut o, c) = unsafe {
-                (
-                    st.range(lo, hi),
-                    match &from {
-                        Some(f) => sh.range_from(f, base + lo, base + hi),
-                        None => sh.range(base + lo, base + hi),
-                    },
-                    OutSlots {
-                        place: &place[lo..hi],
-                        g: sg,
-                    },
-                    // no couple is kept when no contact can have one, nor
-                    // on a step before the last of a run
-                    if sc.is_empty() {
-                        sc.range(0, 0)
-                    } else {
-                        sc.range(lo, hi)
-                    },
-                )
-            };
-            let h = &mut hs;
-            let o = &mut o;
-            let pr = &pairs[lo..hi];
-            match (uniform, kernel) {
-                #[cfg(target_arch = "x86_64")]
-                // SAFETY: chosen only where the CPU has AVX2
-                (Some(par), KernelKind::LanesAvx2) => unsafe {
-                    lanes_range_avx2(&inp, par, pr, t, h, o, c)
-                },
-                #[cfg(target_arch = "x86_64")]
-                // SAFETY: chosen only where the CPU has AVX-512F
-                (Some(par), KernelKind::LanesAvx512) => unsafe {
-                    lanes_range_avx512(&inp, par, pr, t, h, o, c)
-                },
-                #[cfg(not(target_arch = "x86_64"))]
-                (Some(par), KernelKind::Lanes) => lanes_range_plain(&inp, par, pr, t, h, o, c),
-                (Some(par), _) => pair_range(&inp, |_, _| par, pr, t, h, o, c),
-                (None, _) => pair_range(&inp, |a, b| species.get(spc[a], spc[b]), pr, t, h, o, c),
-            }
-        })
-    }
-
-    /// The wall contacts, the gather per particle, gravity and, with
-    /// `kick`, the closing half kick. Returns the check flag.
-    pub(super) fn gather_pass(&mut self, kick: Option<f64>) -> bool {
-        let pool = self.pool.as_deref();
-        let dt = self.cfg.dt;
         let gravity = self.cfg.gravity;
         let lim_min = self
             .cfg
@@ -169,6 +59,73 @@ impl Simulation {
         );
         let species = &self.species;
         let walls = &self.walls;
+        // 1. pair forces into the slots
+        let overlap = {
+            let (vel, omega) = (&*vel, &*omega);
+            let pairs = &self.pairs;
+            let st = Shared::new(&mut self.touching);
+            let sh = self.springs.shared();
+            let sg = Shared::new(&mut self.gath);
+            let place = &self.place;
+            let sc = Shared::new(if couples {
+                &mut self.couple[..]
+            } else {
+                &mut []
+            });
+            let inp = PairInputs {
+                pos,
+                vel,
+                omega,
+                radius,
+                img,
+                dt,
+                lim_min,
+            };
+            let uniform = self.uniform.as_ref();
+            let kernel = self.kernel;
+            let chunk = chunk_len(pairs.len(), self.cfg.threads, PAIR_CHUNK);
+            chunks(pool, pairs.len(), chunk, |lo, hi| {
+                // SAFETY: chunks are disjoint
+                let (t, mut hs, mut o, c) = unsafe {
+                    (
+                        st.range(lo, hi),
+                        sh.range(lo, hi),
+                        OutSlots {
+                            place: &place[lo..hi],
+                            g: sg,
+                        },
+                        // no couple is kept when no contact can have one, nor
+                        // on a step before the last of a run
+                        if sc.is_empty() {
+                            sc.range(0, 0)
+                        } else {
+                            sc.range(lo, hi)
+                        },
+                    )
+                };
+                let h = &mut hs;
+                let o = &mut o;
+                let pr = &pairs[lo..hi];
+                match (uniform, kernel) {
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: chosen only where the CPU has AVX2
+                    (Some(par), KernelKind::LanesAvx2) => unsafe {
+                        lanes_range_avx2(&inp, par, pr, t, h, o, c)
+                    },
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: chosen only where the CPU has AVX-512F
+                    (Some(par), KernelKind::LanesAvx512) => unsafe {
+                        lanes_range_avx512(&inp, par, pr, t, h, o, c)
+                    },
+                    #[cfg(not(target_arch = "x86_64"))]
+                    (Some(par), KernelKind::Lanes) => lanes_range_plain(&inp, par, pr, t, h, o, c),
+                    (Some(par), _) => pair_range(&inp, |_, _| par, pr, t, h, o, c),
+                    (None, _) => {
+                        pair_range(&inp, |a, b| species.get(spc[a], spc[b]), pr, t, h, o, c)
+                    }
+                }
+            })
+        };
         // 2. wall contacts, gather per particle, gravity, closing half kick
         let nw = walls.len();
         // a distributed rank gathers its own particles only
@@ -227,7 +184,7 @@ impl Simulation {
                 None => gather_range::<false>(&g, lo, 0.0, force, torque, vel, omega, &ws, wt),
             }
         });
-        flags
+        overlap | flags
     }
 }
 

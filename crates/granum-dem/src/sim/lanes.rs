@@ -418,11 +418,10 @@ unsafe fn lanes_batch<F: Lanes<W>, const W: usize>(
     let use_s = par.mu_s != 0.0;
     let use_r = par.mu_r != 0.0;
     let use_t = par.mu_t != 0.0;
-    let [src_s, src_r, src_t] = springs.src();
     let mut h = HistLanes {
-        sliding: load_springs(src_s, bt.slot, use_s),
-        rolling: load_springs(src_r, bt.slot, use_r),
-        torsion: load_springs(src_t, bt.slot, use_t),
+        sliding: load_springs(springs.sliding, bt.slot, use_s),
+        rolling: load_springs(springs.rolling, bt.slot, use_r),
+        torsion: load_springs(springs.torsion, bt.slot, use_t),
     };
     let (force, cpl) = law::lanes::evaluate(par, &kin, &mut h, inp.dt);
     let tp = cpl + l_p.cross(force);

@@ -199,10 +199,6 @@ impl Simulation {
             walls,
             touching: Vec::new(),
             springs: PairSprings::new(used),
-            spare: PairSprings::new(used),
-            spare_ready: false,
-            interior: 0,
-            ahead: None,
             couples: used[1] || used[2],
             gath: Vec::new(),
             couple: Vec::new(),
@@ -395,12 +391,6 @@ impl Simulation {
         let contacts = b(&self.pairs)
             + b(&self.touching)
             + self.springs.bytes()
-            // a rank's spare set grows to the springs' size at its first step
-            + if self.owned.is_some() {
-                self.spare.bytes().max(self.springs.bytes())
-            } else {
-                self.spare.bytes()
-            }
             + b(&self.gath)
             + b(&self.couple)
             + b(&self.wall_slots)
@@ -490,13 +480,6 @@ impl Simulation {
         let t2 = std::time::Instant::now();
         let flags = self.compute_forces(Some(0.5 * dt), last);
         self.timings.forces += t2.elapsed().as_secs_f64();
-        self.step_done(flags)
-    }
-
-    /// The step count and time advanced, and the checks where `flags`
-    /// says they are needed.
-    pub(super) fn step_done(&mut self, flags: bool) -> Result<(), DemError> {
-        let dt = self.cfg.dt;
         self.step += 1;
         self.time += dt;
         // the flags are a superset of the conditions check() reports

@@ -42,8 +42,7 @@ impl Simulation {
         let domain = self.cfg.domain;
         // one binning serves the sort and the build
         let mut bins = CellBins::new(&self.particles, &domain, self.nlist.skin);
-        // a rank's own particles stay first (its ghosts after them)
-        if self.cfg.spatial_sort && !bins.in_cell_order && self.owned.is_none() {
+        if self.cfg.spatial_sort && !bins.in_cell_order {
             let order = bins.order();
             let nw = self.walls.len();
             if nw > 0 {
@@ -81,30 +80,21 @@ impl Simulation {
             2 * m <= u32::MAX as usize,
             "{m} candidate pairs: too many for u32 places"
         );
-        // slot order: by run (counting sort), then by the id of I; a run
-        // is P's, and on a rank there are two groups of runs, the interior
-        // (two own particles) first, then the border (a ghost in the pair)
-        let groups = if self.owned.is_some() { 2 } else { 1 };
-        let runs = groups * n;
-        let run_of = |[a, b]: [u32; 2]| -> usize {
-            let border = matches!(self.owned, Some(k) if a as usize >= k || b as usize >= k);
-            a as usize + if border { n } else { 0 }
-        };
-        let mut p_start = vec![0u32; runs + 1];
-        for &pr in &built {
-            p_start[run_of(pr) + 1] += 1;
+        // slot order: by P index (counting sort), then by the id of I
+        let mut p_start = vec![0u32; n + 1];
+        for &[a, _] in &built {
+            p_start[a as usize + 1] += 1;
         }
-        for k in 0..runs {
+        for k in 0..n {
             p_start[k + 1] += p_start[k];
         }
         // each slot's sort key: the id of I above its index in `built`
         let mut order = vec![0u64; m];
         {
             let mut fill = p_start.clone();
-            for (t, &pr) in built.iter().enumerate() {
-                let r = run_of(pr);
-                order[fill[r] as usize] = (u64::from(p.id[pr[1] as usize]) << 32) | t as u64;
-                fill[r] += 1;
+            for (t, &[a, b]) in built.iter().enumerate() {
+                order[fill[a as usize] as usize] = (u64::from(p.id[b as usize]) << 32) | t as u64;
+                fill[a as usize] += 1;
             }
         }
         let pool = self.pool.as_deref();
@@ -112,21 +102,15 @@ impl Simulation {
         {
             let so = Shared::new(&mut order);
             let p_start = &p_start;
-            chunks(
-                pool,
-                runs,
-                chunk_len(runs, self.cfg.threads, PARTICLE_CHUNK),
-                |lo, hi| {
-                    // SAFETY: the runs of disjoint particle ranges are disjoint
-                    let run = unsafe { so.range(p_start[lo] as usize, p_start[hi] as usize) };
-                    let base = p_start[lo] as usize;
-                    for k in lo..hi {
-                        run[p_start[k] as usize - base..p_start[k + 1] as usize - base]
-                            .sort_unstable();
-                    }
-                    false
-                },
-            );
+            chunks(pool, n, pchunk, |lo, hi| {
+                // SAFETY: the runs of disjoint particle ranges are disjoint
+                let run = unsafe { so.range(p_start[lo] as usize, p_start[hi] as usize) };
+                let base = p_start[lo] as usize;
+                for k in lo..hi {
+                    run[p_start[k] as usize - base..p_start[k + 1] as usize - base].sort_unstable();
+                }
+                false
+            });
         }
         refill(&mut self.pairs, m, [0, 0]);
         for (k, &key) in order.iter().enumerate() {
@@ -160,17 +144,13 @@ impl Simulation {
         if self.ids_unique {
             let p_start = &p_start;
             let perm = perm.as_deref();
-            // a pair keeps its group from list to list (a rank's particles
-            // stay own or ghost until they move between ranks, which builds
-            // a new simulation)
             chunks(pool, n, pchunk, |lo, hi| {
-                for (a, g) in (lo..hi).flat_map(|a| (0..groups).map(move |g| (a, g))) {
-                    let r = a + g * n;
-                    let (k0, k1) = (p_start[r] as usize, p_start[r + 1] as usize);
+                for a in lo..hi {
+                    let (k0, k1) = (p_start[a] as usize, p_start[a + 1] as usize);
                     // SAFETY: the runs of disjoint particle ranges are disjoint
                     let (touch, mut springs) = unsafe { (st.range(k0, k1), sh.range(k0, k1)) };
                     // the old run of the same particle (none before the first list)
-                    let o = perm.map_or(a, |pm| pm[a]) + g * n;
+                    let o = perm.map_or(a, |pm| pm[a]);
                     let (mut j, j1) = match prev.p_start.get(o + 1) {
                         Some(&e) => (prev.p_start[o] as usize, e as usize),
                         None => (0, 0),
@@ -210,8 +190,7 @@ impl Simulation {
                 let Some(a) = index_of.get(id_p) else {
                     continue;
                 };
-                let run = (0..groups)
-                    .flat_map(|g| p_start[a + g * n] as usize..p_start[a + g * n + 1] as usize);
+                let run = p_start[a] as usize..p_start[a + 1] as usize;
                 if let Some(k) = run.clone().find(|&k| p.id[pairs[k][1] as usize] == id_i) {
                     // SAFETY: only this thread writes
                     unsafe {
@@ -250,59 +229,36 @@ impl Simulation {
                 false
             });
         }
-        // the slots before particle k's where it is P, over the groups
-        let pc: Vec<u32> = if groups == 1 {
-            p_start.clone()
-        } else {
-            let mut pc = vec![0u32; n + 1];
-            for k in 0..n {
-                pc[k + 1] =
-                    pc[k] + (p_start[k + 1] - p_start[k]) + (p_start[n + k + 1] - p_start[n + k]);
-            }
-            pc
-        };
         // the gather order: particle k's terms where it is I, then where it
-        // is P, from g_start[k] = i_start[k] + pc[k]; a slot of a's (one run:
-        // its place follows the slot order; two: the runs merged by the id
-        // of I) has P's term after a's I terms, and slot k = (a, b) I's at
-        // x + pc[b], x its index in i_list (a permutation of the slots, so
-        // every place is written once)
-        let g_start: Vec<u32> = (0..=n).map(|k| i_start[k] + pc[k]).collect();
+        // is P, from g_start[k] = i_start[k] + p_start[k]; slot k = (a, b)
+        // has P's term at k + i_start[a + 1] and I's at x + p_start[b], x its
+        // index in i_list (a permutation of the slots, so every place is
+        // written once)
+        let g_start: Vec<u32> = (0..=n).map(|k| i_start[k] + p_start[k]).collect();
         keep_len(&mut self.place, m);
         {
             // one u32 per element: a slot's two places are written by the
             // runs of two different particles
             let sp = Shared::new(self.place.as_flattened_mut());
-            let (i_start, i_list, p_start, pc) = (&i_start, &i_list, &p_start, &pc);
+            let (i_start, i_list, p_start) = (&i_start, &i_list, &p_start);
             chunks(pool, n, pchunk, |lo, hi| {
                 for a in lo..hi {
-                    let mut at = g_start[a] + (i_start[a + 1] - i_start[a]);
-                    for_p_slots(
-                        p_start,
-                        n,
-                        groups,
-                        a,
-                        |k| p.id[pairs[k][1] as usize],
-                        |k| {
-                            // SAFETY: the runs of distinct particles are distinct
-                            unsafe { *sp.at(2 * k) = at };
-                            at += 1;
-                        },
-                    );
+                    for k in p_start[a] as usize..p_start[a + 1] as usize {
+                        // SAFETY: the runs of distinct particles are distinct
+                        unsafe { *sp.at(2 * k) = k as u32 + i_start[a + 1] };
+                    }
                     let x0 = i_start[a] as usize;
                     for (x, &key) in i_list[x0..i_start[a + 1] as usize].iter().enumerate() {
                         let k = key as u32 as usize;
                         // SAFETY: distinct places hold distinct slots
-                        unsafe { *sp.at(2 * k + 1) = (x0 + x) as u32 + pc[a] };
+                        unsafe { *sp.at(2 * k + 1) = (x0 + x) as u32 + p_start[a] };
                     }
                 }
                 false
             });
         }
-        self.interior = p_start[n] as usize;
         self.p_start = p_start;
         self.g_start = g_start;
-        self.spare_ready = false;
         self.set_wall_gaps();
     }
 
@@ -336,36 +292,6 @@ impl Simulation {
             }
         }));
         self.max_disp = 0.0;
-    }
-}
-
-/// Calls `f` with each slot where particle `a` is P, in the order of the id
-/// of I (`id_i` of a slot): its one run, or its two (`groups` = 2, a
-/// rank's interior and border runs, `p_start` over `groups * n` runs)
-/// merged.
-pub(super) fn for_p_slots(
-    p_start: &[u32],
-    n: usize,
-    groups: usize,
-    a: usize,
-    id_i: impl Fn(usize) -> u32,
-    mut f: impl FnMut(usize),
-) {
-    let (mut j, j1) = (p_start[a] as usize, p_start[a + 1] as usize);
-    if groups == 1 {
-        (j..j1).for_each(f);
-        return;
-    }
-    let (mut k, k1) = (p_start[n + a] as usize, p_start[n + a + 1] as usize);
-    while j < j1 || k < k1 {
-        // ids of I are distinct within a particle's slots
-        if k == k1 || (j < j1 && id_i(j) < id_i(k)) {
-            f(j);
-            j += 1;
-        } else {
-            f(k);
-            k += 1;
-        }
     }
 }
 

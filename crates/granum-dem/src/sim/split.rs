@@ -59,66 +59,9 @@ impl Simulation {
 
     /// Phase 3 of a step: forces, the closing half kick and the checks;
     /// with `keep_couples` the contacts' couples are stored for
-    /// [`Self::for_each_contact`]. On a distributed rank the pairs of two
-    /// own particles are not evaluated again where
-    /// [`Self::interior_forces`] did it this step.
+    /// [`Self::for_each_contact`].
     pub fn end_step(&mut self, keep_couples: bool) -> Result<(), DemError> {
-        if self.owned.is_none() {
-            return self.step_end(keep_couples);
-        }
-        let t0 = std::time::Instant::now();
-        let interior = match self.ahead.take() {
-            Some(flag) => flag,
-            None => self.pair_pass(0..self.interior, keep_couples, true),
-        };
-        let border = self.pair_pass(self.interior..self.pairs.len(), keep_couples, true);
-        let flags = self.gather_pass(Some(0.5 * self.cfg.dt));
-        // the stepped springs become the current ones; the others, zero
-        // wherever no contact is, serve the next step
-        std::mem::swap(&mut self.springs, &mut self.spare);
-        self.timings.forces += t0.elapsed().as_secs_f64();
-        self.step_done(interior | border | flags)
-    }
-
-    /// On a distributed rank, between phases 1 and 3, before the ghosts'
-    /// motion is known: the pairs of two own particles, which need nothing
-    /// from another rank, evaluated ahead in pieces, with `poll` called
-    /// after each (to let a transfer in flight progress). Their springs are
-    /// stored apart from those the step started from, which stand: when the
-    /// list turns out to be stale, [`Self::undo_interior`] takes the pass
-    /// back before the list is rebuilt. Same bits as the pass in
-    /// [`Self::end_step`].
-    pub fn interior_forces(&mut self, keep_couples: bool, poll: &mut dyn FnMut()) {
-        /// Slots per piece (a few tens of µs of work).
-        const PIECE: usize = 4096;
-        assert!(
-            self.owned.is_some() && self.ahead.is_none(),
-            "the interior pass runs once per step, on a rank"
-        );
-        let t0 = std::time::Instant::now();
-        let mut flag = false;
-        let mut lo = 0;
-        while lo < self.interior {
-            let hi = (lo + PIECE).min(self.interior);
-            flag |= self.pair_pass(lo..hi, keep_couples, true);
-            poll();
-            lo = hi;
-        }
-        self.ahead = Some(flag);
-        self.timings.forces += t0.elapsed().as_secs_f64();
-    }
-
-    /// Takes back [`Self::interior_forces`] of this step, if it ran; a list
-    /// build must follow before the forces. The springs the step started
-    /// from stood, except those of contacts that ended, now zero, as the
-    /// pass finds them again. The touching flags are the pass's: the build
-    /// carries the springs of the slots flagged, and a contact that began
-    /// has zero springs, as an uncarried slot, and one that ended is not
-    /// carried, so the new list holds the springs it would have held.
-    pub fn undo_interior(&mut self) {
-        if self.ahead.take().is_some() {
-            self.spare_ready = false;
-        }
+        self.step_end(keep_couples)
     }
 
     /// Rebuilds the Verlet list in place (the particles keep their storage

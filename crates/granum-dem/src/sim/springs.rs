@@ -126,19 +126,6 @@ impl PairSprings {
         self.set_len(m);
     }
 
-    /// True when `other` has the same slots and kinds in use.
-    pub(super) fn same_shape(&self, other: &PairSprings) -> bool {
-        self.len == other.len && self.active == other.active
-    }
-
-    /// [`Self::set_len_like`], then every spring zero.
-    pub(super) fn zeroed_like(&mut self, other: &PairSprings) {
-        self.set_len_like(other.len, other);
-        for v in self.arrays() {
-            v.fill(DVec3::ZERO);
-        }
-    }
-
     /// A view that parallel work items split into disjoint ranges.
     pub(super) fn shared(&mut self) -> SharedSprings {
         SharedSprings {
@@ -183,32 +170,6 @@ impl SharedSprings {
             sliding: part(&self.sliding),
             rolling: part(&self.rolling),
             torsion: part(&self.torsion),
-            from: None,
-        }
-    }
-
-    /// Slots `lo..hi` stored here and read from `from` (the same slots of
-    /// another array set of the same shape): a rank's step that keeps the
-    /// springs it started from until the step is sure to stand.
-    /// # Safety
-    /// As [`Self::range`], for both.
-    #[inline(always)]
-    pub(super) unsafe fn range_from<'a>(
-        &'a self,
-        from: &'a SharedSprings,
-        lo: usize,
-        hi: usize,
-    ) -> SpringsMut<'a> {
-        // SAFETY: the caller's promise
-        unsafe {
-            let src = from.range(lo, hi);
-            let mut s = self.range(lo, hi);
-            s.from = Some(SpringsFrom {
-                sliding: src.sliding,
-                rolling: src.rolling,
-                torsion: src.torsion,
-            });
-            s
         }
     }
 
@@ -222,42 +183,22 @@ impl SharedSprings {
     }
 }
 
-/// The springs of a range of slots; an array not in use is empty. The
-/// kernels store into `sliding`, `rolling`, `torsion` and read from
-/// `from` where it is given, else from the same arrays.
+/// The springs of a range of slots; an array not in use is empty.
 pub(super) struct SpringsMut<'a> {
     pub(super) sliding: &'a mut [DVec3],
     pub(super) rolling: &'a mut [DVec3],
     pub(super) torsion: &'a mut [DVec3],
-    pub(super) from: Option<SpringsFrom<'a>>,
-}
-
-/// Where a split step reads the springs (see [`SharedSprings::range_from`]).
-pub(super) struct SpringsFrom<'a> {
-    sliding: &'a mut [DVec3],
-    rolling: &'a mut [DVec3],
-    torsion: &'a mut [DVec3],
 }
 
 impl SpringsMut<'_> {
-    /// The arrays the springs are read from: sliding, rolling, torsion.
-    #[inline(always)]
-    pub(super) fn src(&self) -> [&[DVec3]; 3] {
-        match &self.from {
-            Some(f) => [&*f.sliding, &*f.rolling, &*f.torsion],
-            None => [&*self.sliding, &*self.rolling, &*self.torsion],
-        }
-    }
-
     /// The springs of slot `j` of the range.
     #[inline(always)]
     pub(super) fn get(&self, j: usize) -> History {
         let at = |v: &[DVec3]| v.get(j).copied().unwrap_or(DVec3::ZERO);
-        let [s, r, t] = self.src();
         History {
-            sliding: at(s),
-            rolling: at(r),
-            torsion: at(t),
+            sliding: at(self.sliding),
+            rolling: at(self.rolling),
+            torsion: at(self.torsion),
         }
     }
 
@@ -276,19 +217,10 @@ impl SpringsMut<'_> {
         }
     }
 
-    /// Zeroes the springs of slot `j` (a contact that ended), in both array
-    /// sets of a split step: a slot that does not touch is zero in both, so
-    /// either can serve the next step.
+    /// Zeroes the springs of slot `j` (a contact that ended).
     #[inline(always)]
     pub(super) fn zero(&mut self, j: usize) {
         self.put(j, &History::ZERO);
-        if let Some(f) = &mut self.from {
-            for v in [&mut *f.sliding, &mut *f.rolling, &mut *f.torsion] {
-                if let Some(x) = v.get_mut(j) {
-                    *x = DVec3::ZERO;
-                }
-            }
-        }
     }
 
     /// Zeroes every spring of the range.
@@ -298,16 +230,10 @@ impl SpringsMut<'_> {
         self.torsion.fill(DVec3::ZERO);
     }
 
-    /// True when every array in use has `m` slots, where the springs are
-    /// stored and where they are read, and both have the same kinds.
+    /// True when every array in use has `m` slots.
     pub(super) fn has_len(&self, m: usize) -> bool {
-        let dst = [&*self.sliding, &*self.rolling, &*self.torsion];
-        let ok = |v: &&[DVec3]| v.is_empty() || v.len() == m;
-        dst.iter().all(ok)
-            && self
-                .src()
-                .iter()
-                .zip(dst)
-                .all(|(s, d)| ok(s) && s.len() == d.len())
+        [&*self.sliding, &*self.rolling, &*self.torsion]
+            .iter()
+            .all(|v| v.is_empty() || v.len() == m)
     }
 }

@@ -41,23 +41,6 @@ pub struct Simulation {
     pub(super) touching: Vec<bool>,
     /// The springs per slot, an array per kind of spring in use.
     pub(super) springs: PairSprings,
-    /// A distributed rank's second set of springs: its pair passes read
-    /// `springs` and store here, and the step swaps the two at its end, so
-    /// the springs a step started from stand until the step is sure to
-    /// (see [`super::split`]). Zero wherever a slot does not touch, as
-    /// `springs` is, once `spare_ready`.
-    pub(super) spare: PairSprings,
-    /// Whether `spare` is zero wherever a slot does not touch, with the
-    /// slots and kinds of `springs` (false after a list build or any pass
-    /// in place).
-    pub(super) spare_ready: bool,
-    /// On a distributed rank: the slots `0..interior` pair two own
-    /// particles, the others a ghost with an own particle (each group
-    /// sorted by P, then by the id of I). Elsewhere every slot.
-    pub(super) interior: usize,
-    /// The check flag of a pass over the interior slots made before the
-    /// step was sure to stand (see [`Simulation::interior_forces`]).
-    pub(super) ahead: Option<bool>,
     /// Whether a contact can have a couple (some species pair has rolling or
     /// torsion friction); without, `couple` stays empty and reads as zero.
     pub(super) couples: bool,
