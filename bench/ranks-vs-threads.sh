@@ -12,7 +12,10 @@
 # (2 ranks x 1 thread) / (1 rank x 2 threads), with the slabs cut again by
 # the ranks' speed and by particle count only (as a run does); the digests
 # must agree. Ends with the medians of the ratios and the ratios of the
-# fastest runs.
+# fastest runs. The threaded run goes first and again last in each round:
+# their mean is the round's baseline, and the ratio of the two (second /
+# first) is the machine's own drift within a round, the noise floor to
+# read the ratios against.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 STATE=${1:?give a stage file or a LAMMPS data file}
@@ -37,23 +40,28 @@ for r in $(seq 1 "$ROUNDS"); do
   a=$("$BIN" bench ranks "${SRC[@]}" --steps "$STEPS" --threads 2)
   b=$(mpi2 --balance time)
   c=$(mpi2 --balance count)
+  d=$("$BIN" bench ranks "${SRC[@]}" --steps "$STEPS" --threads 2)
   echo "round $r:"
   echo "  $a"
   echo "$b" | sed 's/^/  /'
   echo "$c" | sed 's/^/  /'
-  ra=$(echo "$a" | rate); rb=$(echo "$b" | rate); rc=$(echo "$c" | rate)
-  python3 -c "print(f'  ratio (2 ranks x 1) / (1 rank x 2 threads): slabs by speed {$rb / $ra:.3f}, by count {$rc / $ra:.3f}')"
-  RATES+=("$ra,$rb,$rc")
+  echo "  $d"
+  ra=$(echo "$a" | rate); rb=$(echo "$b" | rate); rc=$(echo "$c" | rate); rd=$(echo "$d" | rate)
+  python3 -c "m = ($ra + $rd) / 2; print(f'  ratio (2 ranks x 1) / (1 rank x 2 threads): slabs by speed {$rb / m:.3f}, by count {$rc / m:.3f}; threads again / first {$rd / $ra:.3f}')"
+  RATES+=("$ra,$rb,$rc,$rd")
 done
 # the medians of the rounds' ratios, and the ratio of each variant's
 # fastest run to the threaded run's fastest
 python3 - "${RATES[@]}" <<'PY'
 import statistics, sys
 rows = [tuple(map(float, a.split(","))) for a in sys.argv[1:]]
-speed = [b / a for a, b, _ in rows]
-count = [c / a for a, _, c in rows]
+speed = [2 * b / (a + d) for a, b, _, d in rows]
+count = [2 * c / (a + d) for a, _, c, d in rows]
+drift = sorted(d / a for a, _, _, d in rows)
 best = [max(col) for col in zip(*rows)]
+threads = max(best[0], best[3])
 print(f"summary over {len(rows)} rounds: median ratio slabs by speed {statistics.median(speed):.3f}, "
       f"by count {statistics.median(count):.3f} ({sum(x >= 0.9 for x in count)} rounds at 0.9 or above); "
-      f"fastest runs: by speed {best[1] / best[0]:.3f}, by count {best[2] / best[0]:.3f}")
+      f"fastest runs: by speed {best[1] / threads:.3f}, by count {best[2] / threads:.3f}; "
+      f"threads again / first: median {statistics.median(drift):.3f}, range {drift[0]:.3f}-{drift[-1]:.3f}")
 PY
