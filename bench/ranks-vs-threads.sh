@@ -12,7 +12,8 @@
 # (2 ranks x 1 thread) / (1 rank x 2 threads), with the slabs cut again by
 # the ranks' speed and by particle count only (as a run does); the digests
 # must agree. Ends with the medians of the ratios and the ratios of the
-# fastest runs. The threaded run goes first and again last in each round:
+# fastest runs, with the 5-95 % range of each median over rounds drawn
+# again (bootstrap). The threaded run goes first and again last in each round:
 # their mean is the round's baseline, and the ratio of the two (second /
 # first) is the machine's own drift within a round, the noise floor to
 # read the ratios against.
@@ -53,15 +54,22 @@ done
 # the medians of the rounds' ratios, and the ratio of each variant's
 # fastest run to the threaded run's fastest
 python3 - "${RATES[@]}" <<'PY'
-import statistics, sys
+import random, statistics, sys
 rows = [tuple(map(float, a.split(","))) for a in sys.argv[1:]]
 speed = [2 * b / (a + d) for a, b, _, d in rows]
 count = [2 * c / (a + d) for a, _, c, d in rows]
 drift = sorted(d / a for a, _, _, d in rows)
 best = [max(col) for col in zip(*rows)]
 threads = max(best[0], best[3])
-print(f"summary over {len(rows)} rounds: median ratio slabs by speed {statistics.median(speed):.3f}, "
-      f"by count {statistics.median(count):.3f} ({sum(x >= 0.9 for x in count)} rounds at 0.9 or above); "
-      f"fastest runs: by speed {best[1] / threads:.3f}, by count {best[2] / threads:.3f}; "
+def band(x):
+    """The 5-95 % range of the median over rounds drawn again (fixed seed)."""
+    rng = random.Random(1)
+    m = sorted(statistics.median(rng.choices(x, k=len(x))) for _ in range(2000))
+    return f"{m[100]:.2f}-{m[1899]:.2f}"
+print(f"summary over {len(rows)} rounds: median ratio slabs by speed {statistics.median(speed):.3f} "
+      f"(5-95 % of the median over rounds drawn again: {band(speed)}), "
+      f"by count {statistics.median(count):.3f} ({band(count)}); "
+      f"rounds at 0.9 or above: by speed {sum(x >= 0.9 for x in speed)}, by count {sum(x >= 0.9 for x in count)}")
+print(f"  fastest runs: by speed {best[1] / threads:.3f}, by count {best[2] / threads:.3f}; "
       f"threads again / first: median {statistics.median(drift):.3f}, range {drift[0]:.3f}-{drift[-1]:.3f}")
 PY
