@@ -62,12 +62,12 @@ def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
     n, big = rows(sys.argv[1])
-    one = step_ms(n, 1, n, 0, 0)[-1]
+    t = step_ms(n, 1, n, 0, 0)
+    one = t[4]
     print(f"Strong scaling, N = {n}: one process {one:.1f} ms per step")
     print("| ranks | compute | exchange | view gather | lists + migrations "
           "| ms per step | speed-up | efficiency |")
     print("|---|---|---|---|---|---|---|---|")
-    t = step_ms(n, 1, n, 0, 0)
     print(f"| 1 | {t[0]:.2f} | {t[1]:.3f} | {t[2]:.3f} | {t[3]:.3f} | {t[4]:.2f} | 1.0 | 100 % |")
     for p, (owned, ghosts, sent) in sorted(big.items()):
         if p == 1:
@@ -85,6 +85,7 @@ def main():
     print("|---|---|---|---|")
     base = step_ms(owned, 1, owned, 0, 0)[-1]
     for p in [1, 2, 4, 8, 16, 32, 64]:
+        # one rank holds no ghosts
         t = step_ms(p * owned, p, owned, ghosts, sent)[-1] if p > 1 else base
         print(f"| {p} | {p * owned} | {t:.2f} | {100 * base / t:.0f} % |")
 

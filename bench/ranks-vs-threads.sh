@@ -35,13 +35,16 @@ mpi2() {
   OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 \
     mpirun --bind-to "$BIND" -n 2 "$BIN" bench ranks "${SRC[@]}" --steps "$STEPS" --threads 1 "$@"
 }
-# each round's three rates, for the summary at the end
+threads2() {
+  "$BIN" bench ranks "${SRC[@]}" --steps "$STEPS" --threads 2
+}
+# each round's four rates, for the summary at the end
 RATES=()
 for r in $(seq 1 "$ROUNDS"); do
-  a=$("$BIN" bench ranks "${SRC[@]}" --steps "$STEPS" --threads 2)
+  a=$(threads2)
   b=$(mpi2 --balance time)
   c=$(mpi2 --balance count)
-  d=$("$BIN" bench ranks "${SRC[@]}" --steps "$STEPS" --threads 2)
+  d=$(threads2)
   echo "round $r:"
   echo "  $a"
   echo "$b" | sed 's/^/  /'
