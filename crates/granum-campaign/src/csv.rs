@@ -32,6 +32,7 @@ pub fn rows_to_csv(rows: &[StudyRow]) -> String {
                 Cell::Text(t) => t,
                 Cell::Coef(c) => c.to_string(),
                 Cell::Num(v) => fmt_opt(v),
+                Cell::PerBed(v) => v.into_iter().map(fmt_opt).collect::<Vec<_>>().join("|"),
             })
             .collect();
         w.write_record(&cells).expect(to_mem);
@@ -88,6 +89,22 @@ pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, Campaign
                 .map(Some)
                 .map_err(|e| err(ln, format!("{}: `{}`: {e}", header_want[k], &c[k])))
         };
+        // `|`-separated numbers, one per bed (empty: one run)
+        let per_bed = |k: usize| -> Result<Vec<Option<f64>>, CampaignError> {
+            if c[k].is_empty() {
+                return Ok(Vec::new());
+            }
+            c[k].split('|')
+                .map(|v| {
+                    if v.is_empty() {
+                        return Ok(None);
+                    }
+                    v.parse::<f64>()
+                        .map(Some)
+                        .map_err(|e| err(ln, format!("{}: `{v}`: {e}", header_want[k])))
+                })
+                .collect()
+        };
         let mut letters = c[1].chars();
         let campaign = match (letters.next(), letters.next()) {
             (Some(l), None) => Campaign::from_letter(l),
@@ -127,6 +144,10 @@ pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, Campaign
             replicas: None,
             s_replica_sd: None,
             peak_replica_sd: None,
+            s_aligned_replica_sd: None,
+            peak_aligned_replica_sd: None,
+            x_peak_beds: per_bed(6 + NUM_COLUMNS.len() + 1)?,
+            t_steady_beds: per_bed(6 + NUM_COLUMNS.len() + 2)?,
             wall_time_s: None,
         };
         for (k, col) in NUM_COLUMNS.iter().enumerate() {

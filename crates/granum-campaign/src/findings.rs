@@ -130,9 +130,13 @@ impl Measure {
             Measure::TimeAveraged => (r.s_over_d, r.s_over_d_err),
             Measure::Aligned => (r.s_aligned, r.s_aligned_err),
         };
+        let sd = match self {
+            Measure::TimeAveraged => r.s_replica_sd,
+            Measure::Aligned => r.s_aligned_replica_sd,
+        };
         v.filter(|v| v.is_finite()).map(|v| Val {
             v,
-            e: with_replicas(e, r.s_replica_sd, r.replicas),
+            e: with_replicas(e, sd, r.replicas),
         })
     }
     fn peak(self, r: &StudyRow) -> Option<Val> {
@@ -140,9 +144,13 @@ impl Measure {
             Measure::TimeAveraged => (r.skew_max, r.skew_max_err),
             Measure::Aligned => (r.skew_aligned, r.skew_aligned_err),
         };
+        let sd = match self {
+            Measure::TimeAveraged => r.peak_replica_sd,
+            Measure::Aligned => r.peak_aligned_replica_sd,
+        };
         v.filter(|v| v.is_finite()).map(|v| Val {
             v,
-            e: with_replicas(e, r.peak_replica_sd, r.replicas),
+            e: with_replicas(e, sd, r.replicas),
         })
     }
 }
@@ -316,12 +324,16 @@ fn peak_in_band(rows: &[StudyRow]) -> Finding {
     let test = format!(
         "for every point of campaigns B-F whose peak is resolved (> {K_SIGMA} errors): does the \
          interior peak lie between the band edges, and is the mean √K2/p at least one band width \
-         from the centre resolved above zero? Supported when all such points say yes to both; \
+         from the centre resolved above zero (a point of several beds counts by the fraction of its \
+         beds whose peak does)? Supported when all such points say yes to both; \
          contradicted when most peaks lie outside the band or most outside values are not above \
          zero; time-averaged fields"
     );
     let mut n = 0;
-    let mut in_band = 0;
+    // a point of several beds counts by the fraction of its beds whose peak
+    // lies inside the band: all of them for a yes, none for a no
+    let mut in_band = 0.0;
+    let mut split = Vec::new();
     let mut outside_finite = 0;
     let mut outside_known = 0;
     let mut ratios = Vec::new();
@@ -344,8 +356,15 @@ fn peak_in_band(rows: &[StudyRow]) -> Finding {
             continue;
         }
         n += 1;
-        if r.skew_peak_in_band == Some(1.0) {
-            in_band += 1;
+        let f = r.skew_peak_in_band.unwrap_or(0.0);
+        in_band += f;
+        if f > 0.0 && f < 1.0 {
+            split.push(format!(
+                "{} {:.0} of {:.0} beds",
+                r.name,
+                f * r.replicas.unwrap_or(1.0),
+                r.replicas.unwrap_or(1.0)
+            ));
         }
         if let Some(o) = r.skew_outside {
             outside_known += 1;
@@ -368,9 +387,10 @@ fn peak_in_band(rows: &[StudyRow]) -> Finding {
             Verdict::NoData,
         );
     }
-    let verdict = if in_band == n && outside_known == n && outside_finite == n {
+    let verdict = if in_band == n as f64 && outside_known == n && outside_finite == n {
         Verdict::Supports
-    } else if 2 * in_band < n || (outside_known > 0 && 2 * outside_finite < outside_known) {
+    } else if 2.0 * in_band < n as f64 || (outside_known > 0 && 2 * outside_finite < outside_known)
+    {
         Verdict::Contradicts
     } else {
         Verdict::CannotResolve
@@ -385,11 +405,26 @@ fn peak_in_band(rows: &[StudyRow]) -> Finding {
         claim,
         test,
         format!(
-            "{in_band} of {n} peaks inside the band; outside value resolved above zero in \
-             {outside_finite} of {outside_known}; outside / peak: {ratio_text}"
+            "{} of {n} peaks inside the band{}; outside value resolved above zero in \
+             {outside_finite} of {outside_known}; outside / peak: {ratio_text}",
+            count_text(in_band),
+            if split.is_empty() {
+                String::new()
+            } else {
+                format!(" (split: {})", split.join(", "))
+            }
         ),
         verdict,
     )
+}
+
+/// A count that may hold halves (a point whose beds disagree).
+fn count_text(x: f64) -> String {
+    if x.fract() == 0.0 {
+        format!("{x:.0}")
+    } else {
+        format!("{x:.1}")
+    }
 }
 
 fn band_width_changes(rows: &[StudyRow], m: Measure) -> Finding {

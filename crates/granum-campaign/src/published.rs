@@ -14,11 +14,14 @@
 //! ours is below it by more than 2 standard errors. The width statements are
 //! orderings and are compared as such, under the three readouts of S/d.
 //! Finally the study's own master curve is evaluated on our points under both
-//! readings of the skew peak, with χ² per point against our errors.
+//! readings of the skew peak, with χ² per point against our errors. Over
+//! replicas the errors are those the findings use ([`with_replicas`]: the
+//! larger of the block error of the mean and the beds' sd/√K), for the
+//! time-averaged and the centre-aligned readouts, each with its own spread.
 
 use serde::{Deserialize, Serialize};
 
-use crate::findings::{campaign_rows, row};
+use crate::findings::{campaign_rows, row, with_replicas};
 use crate::fit::MasterCurve;
 use crate::{Campaign, StudyRow};
 
@@ -77,29 +80,26 @@ struct Readout {
     err: fn(&StudyRow) -> Option<f64>,
 }
 
-fn larger(a: Option<f64>, b: Option<f64>) -> Option<f64> {
-    match (a, b) {
-        (Some(a), Some(b)) => Some(a.max(b)),
-        (a, None) => a,
-        (None, b) => b,
-    }
+/// Errors over replicas as the findings take them ([`with_replicas`]).
+fn mean_err(block: Option<f64>, sd: Option<f64>, r: &StudyRow) -> Option<f64> {
+    with_replicas(block, sd, r.replicas)
 }
 
 const PEAK_READOUTS: [Readout; 5] = [
     Readout {
         name: "interior peak",
         get: |r| r.skew_max,
-        err: |r| larger(r.skew_max_err, r.peak_replica_sd),
+        err: |r| mean_err(r.skew_max_err, r.peak_replica_sd, r),
     },
     Readout {
         name: "ordered-pair reading (×2)",
         get: |r| r.skew_max.map(|v| 2.0 * v),
-        err: |r| larger(r.skew_max_err, r.peak_replica_sd).map(|e| 2.0 * e),
+        err: |r| mean_err(r.skew_max_err, r.peak_replica_sd, r).map(|e| 2.0 * e),
     },
     Readout {
         name: "centre-aligned",
         get: |r| r.skew_aligned,
-        err: |r| r.skew_aligned_err,
+        err: |r| mean_err(r.skew_aligned_err, r.peak_aligned_replica_sd, r),
     },
     Readout {
         name: "block mean",
@@ -117,12 +117,12 @@ const WIDTH_READOUTS: [Readout; 3] = [
     Readout {
         name: "time-averaged",
         get: |r| r.s_over_d,
-        err: |r| larger(r.s_over_d_err, r.s_replica_sd),
+        err: |r| mean_err(r.s_over_d_err, r.s_replica_sd, r),
     },
     Readout {
         name: "centre-aligned",
         get: |r| r.s_aligned,
-        err: |r| r.s_aligned_err,
+        err: |r| mean_err(r.s_aligned_err, r.s_aligned_replica_sd, r),
     },
     Readout {
         name: "blocks' own",
@@ -315,7 +315,7 @@ fn master_curve(rows: &[StudyRow], mc: &MasterCurve) -> Comparison {
             let (Some(s), Some(y)) = (r.s_over_d, r.skew_max) else {
                 continue;
             };
-            let e = k * larger(r.skew_max_err, r.peak_replica_sd).unwrap_or(f64::NAN);
+            let e = k * mean_err(r.skew_max_err, r.peak_replica_sd, r).unwrap_or(f64::NAN);
             let res = k * y - STUDY_CURVE.eval(s);
             chi2 += (res / e).powi(2);
             sq += res * res;

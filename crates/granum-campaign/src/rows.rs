@@ -41,9 +41,12 @@ pub struct StudyRow {
     pub skew_max: Option<f64>,
     /// Its block standard error.
     pub skew_max_err: Option<f64>,
-    /// x of the interior peak.
+    /// x of the interior peak (of one run; over replicas None, each bed's
+    /// in [`Self::x_peak_beds`]: a mean of peaks on either side of the cell
+    /// would name a place where neither bed has one).
     pub x_skew_peak: Option<f64>,
-    /// 1 when the interior peak lies inside the band edges, 0 when not.
+    /// 1 when the interior peak lies inside the band edges, 0 when not;
+    /// over replicas the fraction of beds whose peak does.
     pub skew_peak_in_band: Option<f64>,
     /// Largest √K2/p at the wall-adjacent points.
     pub skew_wall: Option<f64>,
@@ -73,7 +76,8 @@ pub struct StudyRow {
     pub skew_aligned_err: Option<f64>,
     /// Mean pressure in the analysis window.
     pub p: Option<f64>,
-    /// Start of the steady state (of the averaging window).
+    /// Start of the steady state (of the averaging window); over replicas
+    /// the latest bed's, and None when any bed's steady state was refused.
     pub t_steady: Option<f64>,
     /// Which block series decided the steady start (`+`-joined names).
     pub steady_by: String,
@@ -85,6 +89,15 @@ pub struct StudyRow {
     pub s_replica_sd: Option<f64>,
     /// Standard deviation of the peak over the replicas.
     pub peak_replica_sd: Option<f64>,
+    /// Standard deviation of the centre-aligned S/d over the replicas.
+    pub s_aligned_replica_sd: Option<f64>,
+    /// Standard deviation of the centre-aligned peak over the replicas.
+    pub peak_aligned_replica_sd: Option<f64>,
+    /// Over replicas: each bed's x of the interior peak (empty for one run).
+    pub x_peak_beds: Vec<Option<f64>>,
+    /// Over replicas: each bed's steady start (None: refused; empty for one
+    /// run).
+    pub t_steady_beds: Vec<Option<f64>>,
     /// Wall-clock time of the run in seconds.
     pub wall_time_s: Option<f64>,
 }
@@ -97,7 +110,7 @@ type NumColumn = (
 );
 
 /// The numeric columns after the six identifying ones, in file order.
-pub(super) const NUM_COLUMNS: [NumColumn; 26] = [
+pub(super) const NUM_COLUMNS: [NumColumn; 28] = [
     ("s_over_d", |r| r.s_over_d, |r| &mut r.s_over_d),
     ("s_over_d_err", |r| r.s_over_d_err, |r| &mut r.s_over_d_err),
     ("peak_sqrtK2_over_p", |r| r.skew_max, |r| &mut r.skew_max),
@@ -175,19 +188,33 @@ pub(super) const NUM_COLUMNS: [NumColumn; 26] = [
         |r| r.peak_replica_sd,
         |r| &mut r.peak_replica_sd,
     ),
+    (
+        "s_aligned_replica_sd",
+        |r| r.s_aligned_replica_sd,
+        |r| &mut r.s_aligned_replica_sd,
+    ),
+    (
+        "peak_aligned_replica_sd",
+        |r| r.peak_aligned_replica_sd,
+        |r| &mut r.peak_aligned_replica_sd,
+    ),
     ("wall_time_s", |r| r.wall_time_s, |r| &mut r.wall_time_s),
 ];
+
+/// The text columns after the numeric ones, in file order.
+pub(super) const TEXT_COLUMNS: [&str; 3] = ["steady_by", "x_peak_beds", "t_steady_beds"];
 
 /// Column names of `study.csv`.
 pub fn study_csv_header() -> Vec<&'static str> {
     let mut h = vec!["name", "campaign", "value", "mu_s", "mu_r", "mu_t"];
     h.extend(NUM_COLUMNS.iter().map(|c| c.0));
-    h.push("steady_by");
+    h.extend(TEXT_COLUMNS);
     h
 }
 
 /// One cell of the table: text (name, campaign, steady_by), a resistance
-/// coefficient, or a number (None where the value is missing).
+/// coefficient, a number (None where the value is missing), or one number
+/// per bed (`|`-separated in the file, empty where missing).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Cell {
     /// A text cell.
@@ -196,6 +223,8 @@ pub enum Cell {
     Coef(Coef),
     /// A numeric cell.
     Num(Option<f64>),
+    /// One number per bed.
+    PerBed(Vec<Option<f64>>),
 }
 
 impl StudyRow {
@@ -216,6 +245,8 @@ impl StudyRow {
                 .map(|col| (col.0, Cell::Num(col.1(self)))),
         );
         c.push(("steady_by", Cell::Text(self.steady_by.clone())));
+        c.push(("x_peak_beds", Cell::PerBed(self.x_peak_beds.clone())));
+        c.push(("t_steady_beds", Cell::PerBed(self.t_steady_beds.clone())));
         c
     }
 
@@ -263,6 +294,10 @@ impl StudyRow {
             replicas: None,
             s_replica_sd: None,
             peak_replica_sd: None,
+            s_aligned_replica_sd: None,
+            peak_aligned_replica_sd: None,
+            x_peak_beds: Vec::new(),
+            t_steady_beds: Vec::new(),
             wall_time_s: m.and_then(|m| m.wall_time_s),
         }
     }
@@ -280,6 +315,8 @@ impl StudyRow {
             *col.2(&mut r) = None;
         }
         r.steady_by.clear();
+        r.x_peak_beds.clear();
+        r.t_steady_beds.clear();
         r
     }
 
@@ -361,14 +398,29 @@ pub fn collect_rows_replicated(plan: &Plan, study_dir: &Path, replicas: u32) -> 
             row.replicas = Some(k);
             row.s_replica_sd = sd(|r| r.s_over_d);
             row.peak_replica_sd = sd(|r| r.skew_max);
-            row.skew_peak_in_band = row
-                .skew_peak_in_band
-                .map(|v| if v >= 0.5 { 1.0 } else { 0.0 });
-            row.steady_by = done
-                .iter()
-                .map(|r| r.steady_by.as_str())
-                .collect::<Vec<_>>()
-                .join(" | ");
+            row.s_aligned_replica_sd = sd(|r| r.s_aligned);
+            row.peak_aligned_replica_sd = sd(|r| r.skew_aligned);
+            // the in-band fraction stays a fraction (the mean above); the
+            // peak's place and the steady start are per bed
+            if done.len() > 1 {
+                row.x_skew_peak = None;
+                row.x_peak_beds = done.iter().map(|r| r.x_skew_peak).collect();
+                row.t_steady_beds = done.iter().map(|r| r.t_steady).collect();
+                row.t_steady = if done.iter().any(|r| r.steady_refused()) {
+                    None
+                } else {
+                    done.iter().filter_map(|r| r.t_steady).reduce(f64::max)
+                };
+            }
+            // each bed's deciding series (none when no bed has a decision)
+            row.steady_by = if done.iter().all(|r| r.steady_by.is_empty()) {
+                String::new()
+            } else {
+                done.iter()
+                    .map(|r| r.steady_by.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" | ")
+            };
             row
         })
         .collect()

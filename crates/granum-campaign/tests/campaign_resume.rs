@@ -114,7 +114,10 @@ fn study_csv_round_trip() {
         ),
         "{first}"
     );
-    assert!(first.ends_with(",wall_time_s,steady_by"), "{first}");
+    assert!(
+        first.ends_with(",wall_time_s,steady_by,x_peak_beds,t_steady_beds"),
+        "{first}"
+    );
     let empty = ",".repeat(first.matches(',').count() - 5);
     assert!(
         text.contains(&format!("\nA_0.5,A,0.5,0.5,0,0{empty}\n")),

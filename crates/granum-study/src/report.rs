@@ -23,8 +23,8 @@ use granum_campaign::findings::{findings, with_replicas, Measure};
 use granum_campaign::fit::MasterCurve;
 use granum_campaign::published::{compare_with_study, AGREE_FACTOR};
 use granum_campaign::{
-    collect_rows_replicated, read_metrics, write_csv, CampaignError, Friction, NamedPoint, Plan,
-    Preset, StudyRow, STUDY_CSV,
+    collect_rows_replicated, read_metrics, replica_dir, write_csv, CampaignError, Friction,
+    NamedPoint, Plan, Preset, StudyRow, STUDY_CSV,
 };
 
 /// File of the master-curve fit.
@@ -189,18 +189,26 @@ pub fn build_report(
     rep.sections.push(published_section(rows, &mc));
     rep.sections.push(band_section(rows));
     rep.sections.push(missing_section(plan, rows));
-    // steady-state decisions, one per distinct point
+    // steady-state decisions, one per distinct point and bed (the other
+    // beds where they have results)
     for d in plan.run_order() {
-        let dir = plan.point_dir(out, d);
-        let text = match read_metrics(&dir) {
-            Ok(m) => m
-                .steady
-                .as_ref()
-                .map(|s| s.summary())
-                .unwrap_or_else(|| "no decision recorded".into()),
-            Err(e) => format!("no results: {e}"),
-        };
-        rep.steady_state.push((d.names().join(" = "), text));
+        for r in 0..design.replicas.max(1) {
+            let dir = plan.point_dir(&replica_dir(out, r), d);
+            let text = match read_metrics(&dir) {
+                Ok(m) => m
+                    .steady
+                    .as_ref()
+                    .map(|s| s.summary())
+                    .unwrap_or_else(|| "no decision recorded".into()),
+                Err(_) if r > 0 => continue,
+                Err(e) => format!("no results: {e}"),
+            };
+            let mut name = d.names().join(" = ");
+            if r > 0 {
+                name.push_str(&format!(" (replica {})", r + 1));
+            }
+            rep.steady_state.push((name, text));
+        }
     }
     // band wander and erf fits: every distinct point with block records or fits
     let mut erf_rows = Vec::new();
@@ -400,6 +408,8 @@ fn findings_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
             s_over_d_err: r.s_aligned_err,
             skew_max: r.skew_aligned,
             skew_max_err: r.skew_aligned_err,
+            s_replica_sd: r.s_aligned_replica_sd,
+            peak_replica_sd: r.peak_aligned_replica_sd,
             ..r.clone()
         })
         .collect();
@@ -474,9 +484,9 @@ fn findings_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
     .to_vec();
     if steady_only.is_some() {
         paragraphs.push(format!(
-            "The steady state of {} was refused (its values come from the whole averaging \
-             window); it enters the first two verdicts. The last column repeats the \
-             time-averaged tests without it.",
+            "The steady state of {} was refused (in at least one bed; the values come from \
+             the whole averaging window); the first two verdicts include these points, the \
+             last column repeats the time-averaged tests without them.",
             refused.join(", ")
         ));
         header.push(format!("verdict without {}", refused.join(", ")));
@@ -630,6 +640,32 @@ fn distinct_names<'a>(rows: impl Iterator<Item = &'a StudyRow>) -> Vec<String> {
     out
 }
 
+/// Where the interior peak is: x and whether inside the band; over
+/// replicas each bed's x and how many beds have it inside.
+fn peak_place(r: &StudyRow) -> String {
+    if r.x_peak_beds.is_empty() {
+        return format!(
+            "{} ({})",
+            fmt(r.x_skew_peak, 1),
+            match r.skew_peak_in_band {
+                Some(v) if v > 0.5 => "in band",
+                Some(_) => "outside band",
+                None => "–",
+            }
+        );
+    }
+    let xs: Vec<String> = r.x_peak_beds.iter().map(|&x| fmt(x, 1)).collect();
+    let beds = r.x_peak_beds.len() as f64;
+    format!(
+        "{} ({})",
+        xs.join(" | "),
+        match r.skew_peak_in_band {
+            Some(f) => format!("in band in {:.0} of {beds:.0} beds", f * beds),
+            None => "–".into(),
+        }
+    )
+}
+
 /// Band width, wander and skew peak by every measure, one row per named point.
 fn band_section(rows: &[StudyRow]) -> ReportSection {
     let table: Vec<Vec<String>> = rows
@@ -638,26 +674,21 @@ fn band_section(rows: &[StudyRow]) -> ReportSection {
         .map(|r| {
             // over replicas: the error the findings test against (the
             // larger of the block error of the mean and sd/√K)
-            let s_err = |e| with_replicas(e, r.s_replica_sd, r.replicas);
-            let peak_err = |e| with_replicas(e, r.peak_replica_sd, r.replicas);
+            let err = |e, sd| with_replicas(e, sd, r.replicas);
             vec![
                 r.name.clone(),
-                fmt_pm(r.s_over_d, s_err(r.s_over_d_err), 2),
-                fmt_pm(r.s_aligned, s_err(r.s_aligned_err), 2),
+                fmt_pm(r.s_over_d, err(r.s_over_d_err, r.s_replica_sd), 2),
+                fmt_pm(r.s_aligned, err(r.s_aligned_err, r.s_aligned_replica_sd), 2),
                 fmt_pm(r.s_blocks_mean, r.s_blocks_std, 2),
                 fmt(r.centre_wander, 2),
-                fmt_pm(r.skew_max, peak_err(r.skew_max_err), 4),
-                format!(
-                    "{} ({})",
-                    fmt(r.x_skew_peak, 1),
-                    match r.skew_peak_in_band {
-                        Some(v) if v > 0.5 => "in band",
-                        Some(_) => "outside band",
-                        None => "–",
-                    }
-                ),
+                fmt_pm(r.skew_max, err(r.skew_max_err, r.peak_replica_sd), 4),
+                peak_place(r),
                 fmt(r.peak_pairs_reading(), 4),
-                fmt_pm(r.skew_aligned, peak_err(r.skew_aligned_err), 4),
+                fmt_pm(
+                    r.skew_aligned,
+                    err(r.skew_aligned_err, r.peak_aligned_replica_sd),
+                    4,
+                ),
                 fmt_pm(r.skew_blocks_mean, r.skew_blocks_std, 4),
                 fmt_pm(r.skew_outside, r.skew_outside_err, 4),
                 fmt_pm(r.skew_wall, r.skew_wall_err, 4),

@@ -1,0 +1,102 @@
+//! A point run in several beds: what is averaged over the beds and what is
+//! kept per bed (the peak's place, the steady start), and how finding (c)
+//! counts a point whose beds disagree on whether the peak is in the band.
+
+use granum_analysis::{analyse_run, AnalysisOptions, Metrics, XzFields};
+use granum_campaign::findings::{findings, Measure, Verdict};
+use granum_campaign::fit::master_curve_of_rows;
+use granum_campaign::{
+    collect_rows_replicated, replica_dir, rows_from_csv, rows_to_csv, write_metrics_and_mark_done,
+    Plan, Preset,
+};
+
+/// Metrics of a bed with its band of half-width `width` at x = 0 and a skew
+/// stress of 1 % of p everywhere, the interior peak then put at `x`.
+fn bed(width: f64, x: f64, in_band: bool) -> Metrics {
+    let xs: Vec<f64> = (0..50).map(|i| -14.7 + 0.6 * i as f64).collect();
+    let zs: Vec<f64> = (0..50).map(|j| 0.3 + 0.6 * j as f64).collect();
+    let mut f = XzFields::zeros(xs.clone(), zs.clone());
+    for (iz, &z) in zs.iter().enumerate() {
+        for (ix, &xx) in xs.iter().enumerate() {
+            let i = f.index(ix, iz);
+            f.dvydx[i] = (-(xx * xx) / (width * width)).exp();
+            f.density[i] = 1.9;
+            f.p[i] = 31.0 - z;
+            f.skew_xz[i] = 0.01 * f.p[i];
+        }
+    }
+    let mut m = analyse_run(&f, &[f.clone(), f.clone()], &AnalysisOptions::paper()).unwrap();
+    m.x_at_skew_max_inner = Some(x);
+    m.skew_peak_in_band = Some(in_band);
+    m.wall_time_s = Some(10.0);
+    m
+}
+
+#[test]
+fn a_point_of_two_beds_keeps_each_bed_s_peak_place_and_counts_half_in_the_band() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path();
+    let plan = Plan::new(Preset::Smoke);
+    for r in 0..2 {
+        let dir = replica_dir(root, r);
+        plan.write_point_dirs(&dir).unwrap();
+        for p in plan.run_order() {
+            let name = p.dir_name();
+            // B_1's beds put their peaks on either side of the cell, one
+            // inside the band, one outside; every other point's peak is
+            // inside the band in both
+            let m = if name == "ms0.5_mr1_mt0" {
+                if r == 0 {
+                    bed(3.0, 11.7, false)
+                } else {
+                    bed(3.2, -0.6, true)
+                }
+            } else {
+                bed(3.0 + 0.1 * r as f64, 0.3, true)
+            };
+            write_metrics_and_mark_done(&plan.point_dir(&dir, p), &m).unwrap();
+        }
+    }
+    let rows = collect_rows_replicated(&plan, root, 2);
+    let b1 = rows.iter().find(|r| r.name == "B_1").unwrap();
+    assert_eq!(b1.replicas, Some(2.0));
+    // no mean place: x = 5.55 is where neither bed has its peak
+    assert_eq!(b1.x_skew_peak, None);
+    assert_eq!(b1.x_peak_beds, [Some(11.7), Some(-0.6)]);
+    assert_eq!(b1.skew_peak_in_band, Some(0.5));
+    let c1 = rows.iter().find(|r| r.name == "C_1").unwrap();
+    assert_eq!(c1.skew_peak_in_band, Some(1.0));
+    assert_eq!(c1.x_peak_beds, [Some(0.3), Some(0.3)]);
+    // the two beds' widths differ: their spread is the replica sd, of the
+    // time-averaged and of the centre-aligned width alike
+    assert!(c1.s_replica_sd.unwrap() > 0.0, "{c1:?}");
+    assert!(c1.s_aligned_replica_sd.unwrap() > 0.0, "{c1:?}");
+
+    // the per-bed lists survive study.csv
+    let back = rows_from_csv(&rows_to_csv(&rows), "<test>").unwrap();
+    assert_eq!(back, rows);
+
+    // (c): B-F hold B_0 (= C_0, counted once), B_1 (half) and C_1; a split
+    // point is neither a yes nor a no
+    let mc = master_curve_of_rows(&rows);
+    let f = findings(&rows, &mc, Measure::TimeAveraged);
+    let c = f.iter().find(|f| f.key == 'c').unwrap();
+    assert!(
+        c.measured
+            .starts_with("2.5 of 3 peaks inside the band (split: B_1 1 of 2 beds)"),
+        "{}",
+        c.measured
+    );
+    assert_ne!(c.verdict, Verdict::Supports, "{}", c.measured);
+
+    // with B_1's second bed outside too, the point counts as a no
+    let mut no = rows.clone();
+    no.iter_mut()
+        .filter(|r| r.name == "B_1")
+        .for_each(|r| r.skew_peak_in_band = Some(0.0));
+    let c = findings(&no, &mc, Measure::TimeAveraged)
+        .into_iter()
+        .find(|f| f.key == 'c')
+        .unwrap();
+    assert!(c.measured.starts_with("2 of 3 peaks"), "{}", c.measured);
+}
