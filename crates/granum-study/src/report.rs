@@ -111,31 +111,43 @@ pub fn collect(
 }
 
 /// The normalised strain-rate map of Fig. 3 from the first of the reference
-/// points (A_0.5, B_0, C_0, F_0), then of `rows`, whose products allow it, with
-/// the analysis window in z it was measured in.
-pub fn strain_rate_map(out: &Path, rows: &[StudyRow]) -> Option<(Map2d, (f64, f64))> {
+/// points (A_0.5, B_0, C_0, F_0), then of `rows`, whose products allow it
+/// (in its first bed of `replicas` that has them), with the analysis window
+/// in z it was measured in.
+pub fn strain_rate_map(
+    out: &Path,
+    rows: &[StudyRow],
+    replicas: u32,
+) -> Option<(Map2d, (f64, f64))> {
     let mut map_from: Vec<String> = ["A_0.5", "B_0", "C_0", "F_0"]
         .iter()
         .map(|s| s.to_string())
         .collect();
     map_from.extend(rows.iter().map(|r| r.name.clone()));
-    map_from.into_iter().find_map(|name| {
-        let dir = point_dir(out, &name)?;
-        let m = read_metrics(&dir).ok()?;
-        let (_scn, fields) = window_fields(&dir, &m).ok()?;
-        let xf = xz_fields(&fields).ok()?;
-        let opts: AnalysisOptions = m.options.clone();
-        let g = normalised_strain_rate(&xf, &opts).ok()?;
-        let map = Map2d {
-            name,
-            x: xf.x.clone(),
-            z: xf.z.clone(),
-            values: g,
-            label: "normalised strain rate".into(),
-            unit: "1".into(),
-        };
-        Some((map, (opts.z_window[0], opts.z_window[1])))
-    })
+    let beds = replicas.max(1);
+    map_from
+        .into_iter()
+        .find_map(|name| (0..beds).find_map(|r| strain_rate_map_of(&replica_dir(out, r), &name)))
+}
+
+/// Fig. 3's map of the point `name` of the study in `out`, when its
+/// products allow it.
+fn strain_rate_map_of(out: &Path, name: &str) -> Option<(Map2d, (f64, f64))> {
+    let dir = point_dir(out, name)?;
+    let m = read_metrics(&dir).ok()?;
+    let (_scn, fields) = window_fields(&dir, &m).ok()?;
+    let xf = xz_fields(&fields).ok()?;
+    let opts: AnalysisOptions = m.options.clone();
+    let g = normalised_strain_rate(&xf, &opts).ok()?;
+    let map = Map2d {
+        name: name.to_string(),
+        x: xf.x.clone(),
+        z: xf.z.clone(),
+        values: g,
+        label: "normalised strain rate".into(),
+        unit: "1".into(),
+    };
+    Some((map, (opts.z_window[0], opts.z_window[1])))
 }
 
 /// Fits the master curve to `rows` and writes it to `out/master_curve.json`.
@@ -273,7 +285,7 @@ pub fn build_report(
     }
     rep.sections.push(erf_section(&erf_rows));
     // Fig. 3
-    if let Some((map, window)) = strain_rate_map(out, rows) {
+    if let Some((map, window)) = strain_rate_map(out, rows, design.replicas) {
         rep.strain_rate_map = Some(map);
         rep.analysis_window = Some(window);
     }

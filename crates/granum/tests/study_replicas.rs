@@ -94,4 +94,36 @@ fn replicas_on_a_shared_bed_give_means_and_spreads() {
         "replicas not reported"
     );
     assert!(md.contains("shared: every point's shear starts from one bed"));
+    assert!(md.contains("normalised strain rate, run B_1"), "Fig. 3");
+
+    // the first bed's block sums lost (as when only metrics were kept):
+    // Fig. 3 is drawn from the second bed's
+    for p in ["ms0.5_mr1_mt0", "ms0.5_mr0_mt1"] {
+        std::fs::remove_file(out.join(p).join("cg_blocks.bin")).unwrap();
+    }
+    let o = granum()
+        .args([
+            "study",
+            "--preset",
+            "smoke",
+            "--points",
+            "B_1,C_1",
+            "--replicas",
+            "2",
+            "--collect",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("normalised strain rate, run B_1"),
+        "Fig. 3 from the second bed: {}",
+        md.lines()
+            .filter(|l| l.contains("Fig. 3"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
 }
