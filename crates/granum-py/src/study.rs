@@ -103,6 +103,13 @@ fn rows_to_py<'py>(py: Python<'py>, rows: &[StudyRow]) -> PyResult<Bound<'py, Py
                 Cell::Text(t) => d.set_item(k, t)?,
                 Cell::Coef(c) => d.set_item(k, c.as_f64())?,
                 Cell::Num(v) => d.set_item(k, v.filter(|x| x.is_finite()))?,
+                // one value per bed, a list (empty for one run)
+                Cell::PerBed(v) => d.set_item(
+                    k,
+                    v.into_iter()
+                        .map(|x| x.filter(|x| x.is_finite()))
+                        .collect::<Vec<_>>(),
+                )?,
             }
         }
         out.append(d)?;
