@@ -65,6 +65,8 @@ pub use self::band::{
 };
 pub use self::fields::{central_difference_dvydx, XzFields};
 pub use self::measure::{analyse_fields, skew_ratio, window_rows, FieldAnalysis};
-pub use self::metrics::{analyse_run, block_widths, Metrics, UndefinedRow, METRICS_SCHEMA_VERSION};
+pub use self::metrics::{
+    analyse_run, block_widths, Metrics, SteadyPart, UndefinedRow, METRICS_SCHEMA_VERSION,
+};
 pub use self::options::{AnalysisError, AnalysisOptions, PeakEstimate};
 pub use self::stats::{mean_std_err, Estimate};

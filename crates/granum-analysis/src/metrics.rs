@@ -114,6 +114,33 @@ pub struct Metrics {
     /// in files written before it, and where the caller gave no wall speed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub erf: Option<crate::erf::ErfMeasures>,
+    /// Where the averaging window is fixed by the scenario: the band width
+    /// and the interior skew peak of the steady part of it alone (from the
+    /// detected steady start, or from the second half of the blocks where
+    /// the steady state was refused), beside the window's; absent in files
+    /// written before it and where the steady-state detection chose the
+    /// window.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from_steady: Option<SteadyPart>,
+}
+
+/// The study's statistics from the steady part of a fixed window alone
+/// ([`Metrics::from_steady`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SteadyPart {
+    /// Start of the part (a block boundary).
+    pub start: f64,
+    /// True where the steady state was refused (the part is then the
+    /// second half of the blocks).
+    pub refused: bool,
+    /// Blocks in the part.
+    pub n_blocks: usize,
+    /// S/d of the part's time-averaged fields.
+    pub s_over_d: Estimate,
+    /// Its interior skew peak.
+    pub skew_max_inner: Option<Estimate>,
+    /// Where it is.
+    pub x_at_skew_max_inner: Option<f64>,
 }
 
 /// Analyses a run: `full` are the fields averaged over the whole (steady) window,
@@ -224,6 +251,7 @@ pub fn analyse_run(
         steady: None,
         wall_time_s: None,
         erf: None,
+        from_steady: None,
     })
 }
 

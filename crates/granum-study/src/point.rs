@@ -10,7 +10,8 @@ use granum_analysis::erf::erf_measures;
 use granum_analysis::steady::{detect_steady, BlockSeries, SteadyOptions};
 use granum_analysis::wander::band_wander;
 use granum_analysis::{
-    analyse_fields, analyse_run, AnalysisOptions, Estimate, FieldAnalysis, Metrics, XzFields,
+    analyse_fields, analyse_run, AnalysisOptions, Estimate, FieldAnalysis, Metrics, SteadyPart,
+    XzFields,
 };
 use granum_cg::{Fields, TimeAverager};
 use granum_io::container::{self, Decoder, Encoder};
@@ -374,6 +375,22 @@ pub fn analyse_point(
         let mean = f_win.iter().sum::<f64>() / f_win.len() as f64;
         m.wall_shear_stress = Some(Estimate::from_blocks(mean, &f_win));
     }
+    // a fixed window: its steady part alone, beside it
+    if let WindowStart::At(_) = scenario.cg.window_start {
+        let from = steady_block(decision.start_time(), &t_blocks);
+        let part = averager_from_block(avg, from)?.fields()?;
+        let part_blocks: Vec<XzFields> = per_block[from..].iter().flatten().cloned().collect();
+        if let Ok(p) = analyse_run(&xz_fields(&part)?, &part_blocks, &opts) {
+            m.from_steady = Some(SteadyPart {
+                start: t_blocks[from],
+                refused: decision.start_time().is_none(),
+                n_blocks: nb - from,
+                s_over_d: p.s_over_d,
+                skew_max_inner: p.skew_max_inner,
+                x_at_skew_max_inner: p.x_at_skew_max_inner,
+            });
+        }
+    }
     m.steady = Some(decision);
     m.wall_time_s = Some(summary.wall_seconds);
     write_fields(dir, &fields, scenario)?;
@@ -385,21 +402,27 @@ pub fn analyse_point(
 /// scenario, the block at the detected steady start, or — when the run was
 /// not found steady — the second half of the blocks (the metrics say so).
 pub fn start_block(scenario: &Scenario, steady_start: Option<f64>, t_blocks: &[f64]) -> usize {
+    match scenario.cg.window_start {
+        WindowStart::At(_) => 0,
+        WindowStart::Auto => steady_block(steady_start, t_blocks),
+    }
+}
+
+/// The block at the steady start, or the second half of the blocks where
+/// the steady state was refused (`None`).
+fn steady_block(steady_start: Option<f64>, t_blocks: &[f64]) -> usize {
     let nb = t_blocks.len();
     let bl = if nb > 1 {
         t_blocks[1] - t_blocks[0]
     } else {
         1.0
     };
-    match scenario.cg.window_start {
-        WindowStart::At(_) => 0,
-        WindowStart::Auto => match steady_start {
-            Some(t) => t_blocks
-                .iter()
-                .position(|&tb| tb >= t - 1e-9 * bl.abs().max(1.0))
-                .unwrap_or(0),
-            None => nb / 2,
-        },
+    match steady_start {
+        Some(t) => t_blocks
+            .iter()
+            .position(|&tb| tb >= t - 1e-9 * bl.abs().max(1.0))
+            .unwrap_or(0),
+        None => nb / 2,
     }
 }
 

@@ -201,6 +201,9 @@ pub fn build_report(
     rep.sections.push(published_section(rows, &mc));
     rep.sections.push(band_section(rows));
     rep.sections.push(missing_section(plan, rows));
+    // (absent where no bed has a fixed window's record)
+    rep.sections
+        .extend(steady_part_section(out, plan, design.replicas));
     // steady-state decisions, one per distinct point and bed (the other
     // beds where they have results)
     for d in plan.run_order() {
@@ -592,6 +595,98 @@ fn erf_collapse(name: String, e: &ErfMeasures, x: &[f64]) -> ErfCollapse {
 }
 
 /// The erf measure of every point: W, x_c, S/W beside the erf's 1.43.
+/// Where the window was fixed: every bed whose steady part starts after the
+/// window's start (or whose steady state was refused), its S/d and skew
+/// peak from that part alone beside the window's.
+fn steady_part_section(out: &Path, plan: &Plan, replicas: u32) -> Option<ReportSection> {
+    let est = |e: Option<&granum_analysis::Estimate>, digits: usize| match e {
+        Some(e) => fmt_pm(Some(e.value), e.stderr, digits),
+        None => "–".into(),
+    };
+    let mut rows = Vec::new();
+    let (mut beds, mut fixed) = (0, 0);
+    for d in plan.run_order() {
+        for r in 0..replicas.max(1) {
+            let Ok(m) = read_metrics(&plan.point_dir(&replica_dir(out, r), d)) else {
+                continue;
+            };
+            beds += 1;
+            let Some(part) = m.from_steady else { continue };
+            fixed += 1;
+            if part.n_blocks == m.n_blocks {
+                continue;
+            }
+            let mut name = d.names().join(" = ");
+            if r > 0 {
+                name.push_str(&format!(" (replica {})", r + 1));
+            }
+            // the part is inside the window, so the two are not
+            // independent: the difference is put against the part's error
+            let shift = |a: f64, b: f64, e: Option<f64>| match e {
+                Some(e) if e > 0.0 => format!("{:+.1}", (b - a) / e),
+                _ => "–".into(),
+            };
+            let peak = m.skew_max_inner.as_ref();
+            let peak_part = part.skew_max_inner.as_ref();
+            rows.push(vec![
+                name,
+                format!(
+                    "{}{} ({} of {} blocks)",
+                    fmt(Some(part.start), 0),
+                    if part.refused {
+                        ", refused: second half"
+                    } else {
+                        ""
+                    },
+                    part.n_blocks,
+                    m.n_blocks
+                ),
+                est(Some(&m.s_over_d), 2),
+                est(Some(&part.s_over_d), 2),
+                shift(m.s_over_d.value, part.s_over_d.value, part.s_over_d.stderr),
+                est(peak, 4),
+                est(peak_part, 4),
+                match (peak, peak_part) {
+                    (Some(a), Some(b)) => shift(a.value, b.value, b.stderr),
+                    _ => "–".into(),
+                },
+            ]);
+        }
+    }
+    if fixed == 0 {
+        return None;
+    }
+    let paragraphs = vec![format!(
+        "The averaging window of this preset is fixed; the steady-state test decides only \
+         whether and from when the run is steady. The table lists every bed whose steady part \
+         starts later than the window (or whose steady state was refused: then the part is \
+         its second half), with S/d and the interior peak of √K2/p from that part alone \
+         beside the window's, ± block standard errors. Shift: part − window in units of the part's error (the part lies inside the \
+         window, so the two are not independent). The findings use the window. {} of {beds} \
+         beds carry the record (runs analysed before it do not); {} of them start late.",
+        fixed,
+        rows.len()
+    )];
+    Some(ReportSection {
+        id: "steady-part".into(),
+        title: "The steady part of the window alone".into(),
+        paragraphs,
+        header: [
+            "point",
+            "steady part from t",
+            "S/d, window",
+            "S/d, steady part",
+            "shift [σ]",
+            "peak √K2/p, window",
+            "peak, steady part",
+            "shift [σ]",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    })
+}
+
 fn erf_section(points: &[(Vec<String>, ErfMeasures, Vec<f64>)]) -> ReportSection {
     let est = |e: &Option<granum_analysis::Estimate>, digits: usize| match e {
         Some(e) => fmt_pm(Some(e.value), e.stderr, digits),
