@@ -128,7 +128,12 @@ pub struct Metrics {
 /// ([`Metrics::from_steady`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SteadyPart {
-    /// Start of the part (a block boundary).
+    /// Start of the window.
+    pub window_start: f64,
+    /// Blocks of the window.
+    pub window_blocks: usize,
+    /// Start of the part (a block boundary; the window's start where the
+    /// whole window is steady, the values then the window's).
     pub start: f64,
     /// True where the steady state was refused (the part is then the
     /// second half of the blocks).

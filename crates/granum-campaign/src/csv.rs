@@ -89,12 +89,14 @@ pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, Campaign
                 .map(Some)
                 .map_err(|e| err(ln, format!("{}: `{}`: {e}", header_want[k], &c[k])))
         };
-        // `|`-separated numbers, one per bed (empty: one run)
+        // `|`-separated numbers, one per bed (empty: one run; the lists
+        // written have two beds or more)
         let per_bed = |k: usize| -> Result<Vec<Option<f64>>, CampaignError> {
             if c[k].is_empty() {
                 return Ok(Vec::new());
             }
             c[k].split('|')
+                .map(str::trim)
                 .map(|v| {
                     if v.is_empty() {
                         return Ok(None);

@@ -323,15 +323,16 @@ fn peak_in_band(rows: &[StudyRow]) -> Finding {
     let claim = "the skew stress peaks where the shear band is and stays finite outside it";
     let test = format!(
         "for every point of campaigns B-F whose peak is resolved (> {K_SIGMA} errors): does the \
-         interior peak lie between the band edges, and is the mean √K2/p at least one band width \
-         from the centre resolved above zero (a point of several beds counts by the fraction of its \
-         beds whose peak does)? Supported when all such points say yes to both; \
+         interior peak lie between the band edges (a point of several beds counts by the fraction \
+         of its beds whose peak does), and is the mean √K2/p at least one band width from the \
+         centre resolved above zero? Supported when all such points say yes to both; \
          contradicted when most peaks lie outside the band or most outside values are not above \
          zero; time-averaged fields"
     );
     let mut n = 0;
     // a point of several beds counts by the fraction of its beds whose peak
-    // lies inside the band: all of them for a yes, none for a no
+    // lies inside the band (one half for two beds that disagree): all of
+    // them for a yes, none for a no
     let mut in_band = 0.0;
     let mut split = Vec::new();
     let mut outside_finite = 0;
@@ -420,7 +421,7 @@ fn peak_in_band(rows: &[StudyRow]) -> Finding {
 
 /// A count that may hold halves (a point whose beds disagree).
 fn count_text(x: f64) -> String {
-    if x.fract() == 0.0 {
+    if (x - x.round()).abs() < 1e-9 {
         format!("{x:.0}")
     } else {
         format!("{x:.1}")

@@ -80,26 +80,21 @@ struct Readout {
     err: fn(&StudyRow) -> Option<f64>,
 }
 
-/// Errors over replicas as the findings take them ([`with_replicas`]).
-fn mean_err(block: Option<f64>, sd: Option<f64>, r: &StudyRow) -> Option<f64> {
-    with_replicas(block, sd, r.replicas)
-}
-
 const PEAK_READOUTS: [Readout; 5] = [
     Readout {
         name: "interior peak",
         get: |r| r.skew_max,
-        err: |r| mean_err(r.skew_max_err, r.peak_replica_sd, r),
+        err: |r| with_replicas(r.skew_max_err, r.peak_replica_sd, r.replicas),
     },
     Readout {
         name: "ordered-pair reading (×2)",
         get: |r| r.skew_max.map(|v| 2.0 * v),
-        err: |r| mean_err(r.skew_max_err, r.peak_replica_sd, r).map(|e| 2.0 * e),
+        err: |r| with_replicas(r.skew_max_err, r.peak_replica_sd, r.replicas).map(|e| 2.0 * e),
     },
     Readout {
         name: "centre-aligned",
         get: |r| r.skew_aligned,
-        err: |r| mean_err(r.skew_aligned_err, r.peak_aligned_replica_sd, r),
+        err: |r| with_replicas(r.skew_aligned_err, r.peak_aligned_replica_sd, r.replicas),
     },
     Readout {
         name: "block mean",
@@ -117,12 +112,12 @@ const WIDTH_READOUTS: [Readout; 3] = [
     Readout {
         name: "time-averaged",
         get: |r| r.s_over_d,
-        err: |r| mean_err(r.s_over_d_err, r.s_replica_sd, r),
+        err: |r| with_replicas(r.s_over_d_err, r.s_replica_sd, r.replicas),
     },
     Readout {
         name: "centre-aligned",
         get: |r| r.s_aligned,
-        err: |r| mean_err(r.s_aligned_err, r.s_aligned_replica_sd, r),
+        err: |r| with_replicas(r.s_aligned_err, r.s_aligned_replica_sd, r.replicas),
     },
     Readout {
         name: "blocks' own",
@@ -315,7 +310,8 @@ fn master_curve(rows: &[StudyRow], mc: &MasterCurve) -> Comparison {
             let (Some(s), Some(y)) = (r.s_over_d, r.skew_max) else {
                 continue;
             };
-            let e = k * mean_err(r.skew_max_err, r.peak_replica_sd, r).unwrap_or(f64::NAN);
+            let e = k * with_replicas(r.skew_max_err, r.peak_replica_sd, r.replicas)
+                .unwrap_or(f64::NAN);
             let res = k * y - STUDY_CURVE.eval(s);
             chi2 += (res / e).powi(2);
             sq += res * res;

@@ -41,12 +41,14 @@ pub struct StudyRow {
     pub skew_max: Option<f64>,
     /// Its block standard error.
     pub skew_max_err: Option<f64>,
-    /// x of the interior peak (of one run; over replicas None, each bed's
-    /// in [`Self::x_peak_beds`]: a mean of peaks on either side of the cell
-    /// would name a place where neither bed has one).
+    /// x of the interior peak (of one run, or of the one bed with results;
+    /// over several beds None, each bed's in [`Self::x_peak_beds`]: a mean
+    /// of peaks on either side of the cell would name a place where neither
+    /// bed has one).
     pub x_skew_peak: Option<f64>,
     /// 1 when the interior peak lies inside the band edges, 0 when not;
-    /// over replicas the fraction of beds whose peak does.
+    /// over replicas the fraction of the beds with results whose peak does
+    /// (a bed without the flag counts as not inside, as one run does).
     pub skew_peak_in_band: Option<f64>,
     /// Largest √K2/p at the wall-adjacent points.
     pub skew_wall: Option<f64>,
@@ -93,10 +95,11 @@ pub struct StudyRow {
     pub s_aligned_replica_sd: Option<f64>,
     /// Standard deviation of the centre-aligned peak over the replicas.
     pub peak_aligned_replica_sd: Option<f64>,
-    /// Over replicas: each bed's x of the interior peak (empty for one run).
+    /// Over replicas: the x of the interior peak of each bed with results,
+    /// in replica order (empty for one run or one bed with results).
     pub x_peak_beds: Vec<Option<f64>>,
-    /// Over replicas: each bed's steady start (None: refused; empty for one
-    /// run).
+    /// Over replicas: the steady start of each bed with results, in replica
+    /// order (None: refused or no decision recorded; empty as above).
     pub t_steady_beds: Vec<Option<f64>>,
     /// Wall-clock time of the run in seconds.
     pub wall_time_s: Option<f64>,
@@ -391,6 +394,8 @@ pub fn collect_rows_replicated(plan: &Plan, study_dir: &Path, replicas: u32) -> 
             row.skew_max_err = err_of_mean(|r| r.skew_max_err);
             row.s_aligned_err = err_of_mean(|r| r.s_aligned_err);
             row.skew_aligned_err = err_of_mean(|r| r.skew_aligned_err);
+            row.skew_outside_err = err_of_mean(|r| r.skew_outside_err);
+            row.skew_wall_err = err_of_mean(|r| r.skew_wall_err);
             let sd = |get: fn(&StudyRow) -> Option<f64>| -> Option<f64> {
                 let v: Vec<f64> = done.iter().filter_map(|r| get(r)).collect();
                 granum_analysis::mean_std_err(&v).and_then(|(_, s, _)| s)
@@ -400,8 +405,17 @@ pub fn collect_rows_replicated(plan: &Plan, study_dir: &Path, replicas: u32) -> 
             row.peak_replica_sd = sd(|r| r.skew_max);
             row.s_aligned_replica_sd = sd(|r| r.s_aligned);
             row.peak_aligned_replica_sd = sd(|r| r.skew_aligned);
-            // the in-band fraction stays a fraction (the mean above); the
-            // peak's place and the steady start are per bed
+            // the in-band fraction over every bed with results (one without
+            // the flag is not inside); the peak's place and the steady
+            // start are per bed
+            let inside = done
+                .iter()
+                .filter(|r| r.skew_peak_in_band == Some(1.0))
+                .count();
+            row.skew_peak_in_band = done
+                .iter()
+                .any(|r| r.skew_peak_in_band.is_some())
+                .then_some(inside as f64 / k);
             if done.len() > 1 {
                 row.x_skew_peak = None;
                 row.x_peak_beds = done.iter().map(|r| r.x_skew_peak).collect();
@@ -412,12 +426,17 @@ pub fn collect_rows_replicated(plan: &Plan, study_dir: &Path, replicas: u32) -> 
                     done.iter().filter_map(|r| r.t_steady).reduce(f64::max)
                 };
             }
-            // each bed's deciding series (none when no bed has a decision)
+            // each bed's deciding series ("-" for a bed without, none when
+            // no bed has a decision; no cell begins or ends with a blank,
+            // which the table's reader would trim)
             row.steady_by = if done.iter().all(|r| r.steady_by.is_empty()) {
                 String::new()
             } else {
                 done.iter()
-                    .map(|r| r.steady_by.as_str())
+                    .map(|r| match r.steady_by.as_str() {
+                        "" => "-",
+                        s => s,
+                    })
                     .collect::<Vec<_>>()
                     .join(" | ")
             };

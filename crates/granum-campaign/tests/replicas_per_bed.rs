@@ -2,6 +2,7 @@
 //! kept per bed (the peak's place, the steady start), and how finding (c)
 //! counts a point whose beds disagree on whether the peak is in the band.
 
+use granum_analysis::steady::{detect_steady, BlockSeries, SteadyOptions};
 use granum_analysis::{analyse_run, AnalysisOptions, Metrics, XzFields};
 use granum_campaign::findings::{findings, Measure, Verdict};
 use granum_campaign::fit::master_curve_of_rows;
@@ -87,7 +88,7 @@ fn a_point_of_two_beds_keeps_each_bed_s_peak_place_and_counts_half_in_the_band()
         "{}",
         c.measured
     );
-    assert_ne!(c.verdict, Verdict::Supports, "{}", c.measured);
+    assert_eq!(c.verdict, Verdict::CannotResolve, "{}", c.measured);
 
     // with B_1's second bed outside too, the point counts as a no
     let mut no = rows.clone();
@@ -99,4 +100,43 @@ fn a_point_of_two_beds_keeps_each_bed_s_peak_place_and_counts_half_in_the_band()
         .find(|f| f.key == 'c')
         .unwrap();
     assert!(c.measured.starts_with("2 of 3 peaks"), "{}", c.measured);
+}
+
+#[test]
+fn a_bed_without_the_in_band_flag_counts_as_outside_and_a_bed_without_a_decision_is_marked() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path();
+    let plan = Plan::new(Preset::Smoke);
+    for r in 0..2 {
+        let dir = replica_dir(root, r);
+        plan.write_point_dirs(&dir).unwrap();
+        for p in plan.run_order() {
+            let mut m = bed(3.0 + 0.1 * r as f64, 0.3, true);
+            if p.dir_name() == "ms0.5_mr1_mt0" && r == 1 {
+                // no band edges to place the peak against
+                m.skew_peak_in_band = None;
+            }
+            if p.dir_name() == "ms0.5_mr1_mt0" && r == 0 {
+                // a flat series: steady from its first block
+                let t: Vec<f64> = (0..8).map(|b| 100.0 * b as f64).collect();
+                let v: Vec<f64> = (0..8).map(|b| 4.0 + 0.01 * (b % 2) as f64).collect();
+                let s = BlockSeries::new("s_over_d", t, v);
+                m.steady = Some(detect_steady(&[s], &SteadyOptions::default()).unwrap());
+            }
+            write_metrics_and_mark_done(&plan.point_dir(&dir, p), &m).unwrap();
+        }
+    }
+    let rows = collect_rows_replicated(&plan, root, 2);
+    let b1 = rows.iter().find(|r| r.name == "B_1").unwrap();
+    // one bed inside, one without the flag: half, not a full yes
+    assert_eq!(b1.skew_peak_in_band, Some(0.5));
+    // a bed with a decision beside one without: "-" for the latter, so
+    // that the cell neither begins nor ends with a blank and study.csv
+    // gives it back
+    assert_eq!(b1.steady_by, "s_over_d | -");
+    assert_eq!(b1.t_steady_beds, [Some(0.0), None]);
+    let c1 = rows.iter().find(|r| r.name == "C_1").unwrap();
+    assert_eq!(c1.steady_by, "", "no bed has a decision");
+    let back = rows_from_csv(&rows_to_csv(&rows), "<test>").unwrap();
+    assert_eq!(back, rows);
 }

@@ -375,27 +375,54 @@ pub fn analyse_point(
         let mean = f_win.iter().sum::<f64>() / f_win.len() as f64;
         m.wall_shear_stress = Some(Estimate::from_blocks(mean, &f_win));
     }
-    // a fixed window: its steady part alone, beside it
+    // a fixed window: its steady part alone, beside it (a record only: a
+    // part that cannot be analysed leaves it out, the point stands)
     if let WindowStart::At(_) = scenario.cg.window_start {
         let from = steady_block(decision.start_time(), &t_blocks);
-        let part = averager_from_block(avg, from)?.fields()?;
-        let part_blocks: Vec<XzFields> = per_block[from..].iter().flatten().cloned().collect();
-        if let Ok(p) = analyse_run(&xz_fields(&part)?, &part_blocks, &opts) {
-            m.from_steady = Some(SteadyPart {
-                start: t_blocks[from],
-                refused: decision.start_time().is_none(),
-                n_blocks: nb - from,
-                s_over_d: p.s_over_d,
-                skew_max_inner: p.skew_max_inner,
-                x_at_skew_max_inner: p.x_at_skew_max_inner,
-            });
-        }
+        m.from_steady = steady_part(avg, from, &per_block, &opts, &m).map(|p| SteadyPart {
+            window_start: st.t0,
+            window_blocks: nb,
+            start: t_blocks[from],
+            refused: decision.start_time().is_none(),
+            n_blocks: nb - from,
+            ..p
+        });
     }
     m.steady = Some(decision);
     m.wall_time_s = Some(summary.wall_seconds);
     write_fields(dir, &fields, scenario)?;
     granum_campaign::write_metrics_and_mark_done(dir, &m)?;
     Ok(m)
+}
+
+/// S/d and the interior peak of the blocks from `from` on (the window's own
+/// where `from` is 0); None where that part has no band. The caller fills
+/// in where the part lies.
+fn steady_part(
+    avg: &TimeAverager,
+    from: usize,
+    per_block: &[Option<XzFields>],
+    opts: &AnalysisOptions,
+    window: &Metrics,
+) -> Option<SteadyPart> {
+    let of = |m: &Metrics| SteadyPart {
+        window_start: 0.0,
+        window_blocks: 0,
+        start: 0.0,
+        refused: false,
+        n_blocks: 0,
+        s_over_d: m.s_over_d,
+        skew_max_inner: m.skew_max_inner,
+        x_at_skew_max_inner: m.x_at_skew_max_inner,
+    };
+    if from == 0 {
+        return Some(of(window));
+    }
+    let fields = averager_from_block(avg, from).ok()?.fields().ok()?;
+    let blocks: Vec<XzFields> = per_block[from..].iter().flatten().cloned().collect();
+    analyse_run(&xz_fields(&fields).ok()?, &blocks, opts)
+        .ok()
+        .map(|m| of(&m))
 }
 
 /// The first block of the averaging window: 0 for a window fixed by the

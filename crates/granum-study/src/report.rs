@@ -218,11 +218,7 @@ pub fn build_report(
                 Err(_) if r > 0 => continue,
                 Err(e) => format!("no results: {e}"),
             };
-            let mut name = d.names().join(" = ");
-            if r > 0 {
-                name.push_str(&format!(" (replica {})", r + 1));
-            }
-            rep.steady_state.push((name, text));
+            rep.steady_state.push((bed_name(d, r), text));
         }
     }
     // band wander and erf fits: every distinct point with block records or fits
@@ -423,8 +419,6 @@ fn findings_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
             s_over_d_err: r.s_aligned_err,
             skew_max: r.skew_aligned,
             skew_max_err: r.skew_aligned_err,
-            s_replica_sd: r.s_aligned_replica_sd,
-            peak_replica_sd: r.peak_aligned_replica_sd,
             ..r.clone()
         })
         .collect();
@@ -469,7 +463,8 @@ fn findings_section(rows: &[StudyRow], mc: &MasterCurve) -> ReportSection {
     let mut paragraphs = vec![
         "Each finding of the study is tested on this data by a rule fixed in advance (below). \
          Errors are block-average standard errors of single runs, which understate the scatter \
-         when the band drifts more slowly than one block; a difference counts as resolved \
+         when the band drifts more slowly than one block (over replicas: the larger of the \
+         block error of the beds' mean and their standard error sd/√K); a difference counts as resolved \
          beyond 2 combined standard errors. Skew stress: √K2 of the antisymmetric part \
          σ_[ij] = (σ_ij − σ_ji)/2 of the contact stress; the ordered-pair reading of the study's \
          eq. (3) doubles every √K2/p value (and α, ζ of the fit) and changes no verdict."
@@ -594,7 +589,17 @@ fn erf_collapse(name: String, e: &ErfMeasures, x: &[f64]) -> ErfCollapse {
     }
 }
 
-/// The erf measure of every point: W, x_c, S/W beside the erf's 1.43.
+/// A distinct point's names, and which replica bed (the first is named
+/// alone).
+fn bed_name(d: &granum_campaign::DistinctPoint, replica: u32) -> String {
+    let name = d.names().join(" = ");
+    if replica > 0 {
+        format!("{name} (replica {})", replica + 1)
+    } else {
+        name
+    }
+}
+
 /// Where the window was fixed: every bed whose steady part starts after the
 /// window's start (or whose steady state was refused), its S/d and skew
 /// peak from that part alone beside the window's.
@@ -613,13 +618,10 @@ fn steady_part_section(out: &Path, plan: &Plan, replicas: u32) -> Option<ReportS
             beds += 1;
             let Some(part) = m.from_steady else { continue };
             fixed += 1;
-            if part.n_blocks == m.n_blocks {
+            if !part.refused && part.start <= part.window_start {
                 continue;
             }
-            let mut name = d.names().join(" = ");
-            if r > 0 {
-                name.push_str(&format!(" (replica {})", r + 1));
-            }
+            let name = bed_name(d, r);
             // the part is inside the window, so the two are not
             // independent: the difference is put against the part's error
             let shift = |a: f64, b: f64, e: Option<f64>| match e {
@@ -639,7 +641,7 @@ fn steady_part_section(out: &Path, plan: &Plan, replicas: u32) -> Option<ReportS
                         ""
                     },
                     part.n_blocks,
-                    m.n_blocks
+                    part.window_blocks
                 ),
                 est(Some(&m.s_over_d), 2),
                 est(Some(&part.s_over_d), 2),
@@ -657,8 +659,8 @@ fn steady_part_section(out: &Path, plan: &Plan, replicas: u32) -> Option<ReportS
         return None;
     }
     let paragraphs = vec![format!(
-        "The averaging window of this preset is fixed; the steady-state test decides only \
-         whether and from when the run is steady. The table lists every bed whose steady part \
+        "Where the averaging window is fixed (the quick and paper presets fix it), the \
+         steady-state test decides only whether and from when a run is steady. The table lists every bed whose steady part \
          starts later than the window (or whose steady state was refused: then the part is \
          its second half), with S/d and the interior peak of √K2/p from that part alone \
          beside the window's, ± block standard errors. Shift: part − window in units of the part's error (the part lies inside the \
@@ -687,6 +689,7 @@ fn steady_part_section(out: &Path, plan: &Plan, replicas: u32) -> Option<ReportS
     })
 }
 
+/// The erf measure of every point: W, x_c, S/W beside the erf's 1.43.
 fn erf_section(points: &[(Vec<String>, ErfMeasures, Vec<f64>)]) -> ReportSection {
     let est = |e: &Option<granum_analysis::Estimate>, digits: usize| match e {
         Some(e) => fmt_pm(Some(e.value), e.stderr, digits),

@@ -58,6 +58,20 @@ fn before(line: &str, label: &str) -> f64 {
         .unwrap_or_else(|_| panic!("{label:?} in {line:?} does not follow a number"))
 }
 
+/// The duration that follows `label` in `line`, in seconds (printed as
+/// `12.3 s`, `4.5 min` or `1.2 h`).
+fn secs_after(line: &str, label: &str) -> f64 {
+    let v = after(line, label);
+    let rest = line.split_once(label).unwrap().1.trim_start();
+    let unit = rest.split_whitespace().nth(1).unwrap_or("");
+    match unit.trim_end_matches([',', ';', ')']) {
+        "s" => v,
+        "min" => 60.0 * v,
+        "h" => 3600.0 * v,
+        u => panic!("{label:?} in {line:?}: unit {u:?}"),
+    }
+}
+
 /// The word that follows `label` in `line`.
 fn word_after<'a>(line: &'a str, label: &str) -> &'a str {
     line.split_once(label)
@@ -109,10 +123,23 @@ fn the_cell_benchmark_finds_the_same_contacts_with_every_kernel_and_thread_count
         "--threads",
         "1,2",
         "--kernels",
-        "avx512,scalar",
+        "lanes,avx512,scalar",
     ]);
     let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("granum")).collect();
-    assert_eq!(rows.len(), 4, "{text}");
+    assert_eq!(rows.len(), 6, "{text}");
+    // the lane kernels are what they say where the CPU has them (each
+    // falls back to a narrower one where it has not)
+    let mut kernels: Vec<&str> = rows
+        .iter()
+        .map(|r| word_after(r, "kernel").trim_end_matches(":"))
+        .collect();
+    kernels.sort_unstable();
+    kernels.dedup();
+    assert!(kernels.contains(&"scalar"), "{text}");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        assert!(kernels.len() >= 2, "no lane kernel measured: {text}");
+    }
     let counts = |r: &str| {
         (
             word_after(r, "contacts per flow particle").to_string(),
@@ -225,15 +252,15 @@ fn the_point_benchmark_projects_a_point_from_its_stages() {
         .filter(|l| l.starts_with("    full stage:"))
         .collect();
     assert_eq!(stages.len(), 3, "walls, fill and shear: {text}");
-    let sum: f64 = stages.iter().map(|l| after(l, "):")).sum();
+    let sum: f64 = stages.iter().map(|l| secs_after(l, "):")).sum();
     let point_line = text
         .lines()
         .find(|l| l.trim_start().starts_with("projected full point"))
         .unwrap_or_else(|| panic!("{text}"));
-    let point = after(point_line, "point:");
-    // each printed to 0.1 s
+    let point = secs_after(point_line, "point:");
+    // each printed to 3 digits
     assert!(
-        (point - sum).abs() <= 0.05 * stages.len() as f64 + 0.05,
+        (point - sum).abs() <= 0.01 * point + 0.2,
         "point {point} s, stages {sum} s: {text}"
     );
     let study = text
@@ -242,10 +269,10 @@ fn the_point_benchmark_projects_a_point_from_its_stages() {
         .unwrap_or_else(|| panic!("{text}"));
     // the smoke study: A_0, A_0.5 (= B_0 = C_0 = F_0), B_1, C_1, F_1
     assert_eq!(after(study, "side by side;"), 5.0, "{study}");
-    let per_point = after(study, "projected:");
-    let whole = after(study, "the study in");
+    let per_point = secs_after(study, "projected:");
+    let whole = secs_after(study, "the study in");
     assert!(
-        (whole - 5.0 * per_point).abs() <= 5.0 * 0.05 + 0.05,
+        (whole - 5.0 * per_point).abs() <= 0.01 * whole + 0.3,
         "{study}"
     );
 }

@@ -84,4 +84,43 @@ fn the_steady_part_of_a_fixed_window_is_that_part_averaged_alone() {
         &alone["x_at_skew_max_inner"],
         "its place",
     );
+    assert_eq!(part["window_start"].as_f64(), Some(0.0), "{part}");
+    assert_eq!(part["window_blocks"].as_u64(), Some(16), "{part}");
+    // a study report lists the bed that starts late, with its numbers
+    let study = tmp.path().join("study");
+    let point = study.join("ms0.5_mr0_mt0"); // A_0.5 of the smoke plan
+    std::fs::create_dir_all(&point).unwrap();
+    std::fs::copy(
+        tmp.path().join("whole/run/metrics.json"),
+        point.join("metrics.json"),
+    )
+    .unwrap();
+    std::fs::write(point.join("done"), "done\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_granum"))
+        .args(["study", "--preset", "smoke", "--collect", "--out"])
+        .arg(&study)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(study.join("report.md")).unwrap();
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| A_0.5 = B_0 = C_0 | "))
+        .filter(|l| l.contains("blocks)"))
+        .unwrap_or_else(|| panic!("no steady-part row in\n{md}"));
+    let cells: Vec<&str> = row.split(" | ").collect();
+    assert_eq!(
+        cells[1],
+        format!("{start:.0} ({blocks} of 16 blocks)"),
+        "{row}"
+    );
+    let s = |v: &Value| format!("{:.2}", v.as_f64().unwrap());
+    assert!(
+        cells[2].starts_with(&s(&whole["s_over_d"]["value"])),
+        "{row}"
+    );
+    assert!(
+        cells[3].starts_with(&s(&part["s_over_d"]["value"])),
+        "{row}"
+    );
 }
