@@ -2,7 +2,9 @@
 
 use std::fs;
 
-use granum_analysis::{analyse_run, AnalysisOptions, Metrics, XzFields};
+mod common;
+
+use granum_analysis::Metrics;
 use granum_campaign::{
     collect_rows, is_done, read_csv, rows_from_csv, rows_to_csv, write_csv,
     write_metrics_and_mark_done, Campaign, CampaignError, Coef, NamedPoint, Plan, PointParams,
@@ -10,19 +12,7 @@ use granum_campaign::{
 };
 
 fn metrics(width: f64) -> Metrics {
-    let x: Vec<f64> = (0..50).map(|i| -14.7 + 0.6 * i as f64).collect();
-    let z: Vec<f64> = (0..50).map(|j| 0.3 + 0.6 * j as f64).collect();
-    let mut f = XzFields::zeros(x.clone(), z.clone());
-    for (iz, &zz) in z.iter().enumerate() {
-        for (ix, &xx) in x.iter().enumerate() {
-            let i = f.index(ix, iz);
-            f.dvydx[i] = (-(xx * xx) / (width * width)).exp();
-            f.density[i] = 1.9;
-            f.p[i] = 31.0 - zz;
-            f.skew_xz[i] = 0.01 * f.p[i];
-        }
-    }
-    let mut m = analyse_run(&f, &[f.clone(), f.clone()], &AnalysisOptions::paper()).unwrap();
+    let mut m = common::metrics(width);
     m.wall_time_s = Some(42.0);
     m
 }

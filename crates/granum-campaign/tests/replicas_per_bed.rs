@@ -3,7 +3,10 @@
 //! counts a point whose beds disagree on whether the peak is in the band.
 
 use granum_analysis::steady::{detect_steady, BlockSeries, SteadyOptions};
-use granum_analysis::{analyse_run, AnalysisOptions, Metrics, XzFields};
+use granum_analysis::Metrics;
+use std::path::Path;
+
+mod common;
 use granum_campaign::findings::{findings, Measure, Verdict};
 use granum_campaign::fit::master_curve_of_rows;
 use granum_campaign::{
@@ -14,23 +17,24 @@ use granum_campaign::{
 /// Metrics of a bed with its band of half-width `width` at x = 0 and a skew
 /// stress of 1 % of p everywhere, the interior peak then put at `x`.
 fn bed(width: f64, x: f64, in_band: bool) -> Metrics {
-    let xs: Vec<f64> = (0..50).map(|i| -14.7 + 0.6 * i as f64).collect();
-    let zs: Vec<f64> = (0..50).map(|j| 0.3 + 0.6 * j as f64).collect();
-    let mut f = XzFields::zeros(xs.clone(), zs.clone());
-    for (iz, &z) in zs.iter().enumerate() {
-        for (ix, &xx) in xs.iter().enumerate() {
-            let i = f.index(ix, iz);
-            f.dvydx[i] = (-(xx * xx) / (width * width)).exp();
-            f.density[i] = 1.9;
-            f.p[i] = 31.0 - z;
-            f.skew_xz[i] = 0.01 * f.p[i];
-        }
-    }
-    let mut m = analyse_run(&f, &[f.clone(), f.clone()], &AnalysisOptions::paper()).unwrap();
+    let mut m = common::metrics(width);
     m.x_at_skew_max_inner = Some(x);
     m.skew_peak_in_band = Some(in_band);
     m.wall_time_s = Some(10.0);
     m
+}
+
+/// Two beds of every point of the smoke plan under `root`, `metrics(point
+/// directory name, replica)` for each.
+fn write_two_beds(root: &Path, plan: &Plan, metrics: impl Fn(&str, u32) -> Metrics) {
+    for r in 0..2 {
+        let dir = replica_dir(root, r);
+        plan.write_point_dirs(&dir).unwrap();
+        for p in plan.run_order() {
+            let m = metrics(&p.dir_name(), r);
+            write_metrics_and_mark_done(&plan.point_dir(&dir, p), &m).unwrap();
+        }
+    }
 }
 
 #[test]
@@ -38,26 +42,14 @@ fn a_point_of_two_beds_keeps_each_bed_s_peak_place_and_counts_half_in_the_band()
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path();
     let plan = Plan::new(Preset::Smoke);
-    for r in 0..2 {
-        let dir = replica_dir(root, r);
-        plan.write_point_dirs(&dir).unwrap();
-        for p in plan.run_order() {
-            let name = p.dir_name();
-            // B_1's beds put their peaks on either side of the cell, one
-            // inside the band, one outside; every other point's peak is
-            // inside the band in both
-            let m = if name == "ms0.5_mr1_mt0" {
-                if r == 0 {
-                    bed(3.0, 11.7, false)
-                } else {
-                    bed(3.2, -0.6, true)
-                }
-            } else {
-                bed(3.0 + 0.1 * r as f64, 0.3, true)
-            };
-            write_metrics_and_mark_done(&plan.point_dir(&dir, p), &m).unwrap();
-        }
-    }
+    // B_1's beds put their peaks on either side of the cell, one inside
+    // the band, one outside; every other point's peak is inside the band in
+    // both
+    write_two_beds(root, &plan, |name, r| match (name, r) {
+        ("ms0.5_mr1_mt0", 0) => bed(3.0, 11.7, false),
+        ("ms0.5_mr1_mt0", _) => bed(3.2, -0.6, true),
+        _ => bed(3.0 + 0.1 * r as f64, 0.3, true),
+    });
     let rows = collect_rows_replicated(&plan, root, 2);
     let b1 = rows.iter().find(|r| r.name == "B_1").unwrap();
     assert_eq!(b1.replicas, Some(2.0));
@@ -107,25 +99,21 @@ fn a_bed_without_the_in_band_flag_counts_as_outside_and_a_bed_without_a_decision
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path();
     let plan = Plan::new(Preset::Smoke);
-    for r in 0..2 {
-        let dir = replica_dir(root, r);
-        plan.write_point_dirs(&dir).unwrap();
-        for p in plan.run_order() {
-            let mut m = bed(3.0 + 0.1 * r as f64, 0.3, true);
-            if p.dir_name() == "ms0.5_mr1_mt0" && r == 1 {
-                // no band edges to place the peak against
-                m.skew_peak_in_band = None;
-            }
-            if p.dir_name() == "ms0.5_mr1_mt0" && r == 0 {
-                // a flat series: steady from its first block
-                let t: Vec<f64> = (0..8).map(|b| 100.0 * b as f64).collect();
-                let v: Vec<f64> = (0..8).map(|b| 4.0 + 0.01 * (b % 2) as f64).collect();
-                let s = BlockSeries::new("s_over_d", t, v);
-                m.steady = Some(detect_steady(&[s], &SteadyOptions::default()).unwrap());
-            }
-            write_metrics_and_mark_done(&plan.point_dir(&dir, p), &m).unwrap();
+    write_two_beds(root, &plan, |name, r| {
+        let mut m = bed(3.0 + 0.1 * r as f64, 0.3, true);
+        if name == "ms0.5_mr1_mt0" && r == 1 {
+            // no band edges to place the peak against
+            m.skew_peak_in_band = None;
         }
-    }
+        if name == "ms0.5_mr1_mt0" && r == 0 {
+            // a flat series: steady from its first block
+            let t: Vec<f64> = (0..8).map(|b| 100.0 * b as f64).collect();
+            let v: Vec<f64> = (0..8).map(|b| 4.0 + 0.01 * (b % 2) as f64).collect();
+            let s = BlockSeries::new("s_over_d", t, v);
+            m.steady = Some(detect_steady(&[s], &SteadyOptions::default()).unwrap());
+        }
+        m
+    });
     let rows = collect_rows_replicated(&plan, root, 2);
     let b1 = rows.iter().find(|r| r.name == "B_1").unwrap();
     // one bed inside, one without the flag: half, not a full yes

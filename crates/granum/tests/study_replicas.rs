@@ -20,10 +20,9 @@ fn csv_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
-#[test]
-fn replicas_on_a_shared_bed_give_means_and_spreads() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("study");
+/// `granum study --preset smoke --points B_1,C_1 --replicas 2 EXTRA --out
+/// OUT`, which must succeed.
+fn study_b1_c1(out: &Path, extra: &[&str]) {
     let o = granum()
         .args([
             "study",
@@ -33,15 +32,20 @@ fn replicas_on_a_shared_bed_give_means_and_spreads() {
             "B_1,C_1",
             "--replicas",
             "2",
-            "--shared-bed",
-            "--jobs",
-            "2",
-            "--out",
         ])
-        .arg(&out)
+        .args(extra)
+        .arg("--out")
+        .arg(out)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn replicas_on_a_shared_bed_give_means_and_spreads() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("study");
+    study_b1_c1(&out, &["--shared-bed", "--jobs", "2"]);
     // one bed per replica, each point of each replica shears from it
     for r in [out.clone(), out.join("replica_2")] {
         assert!(r.join("_bed/stage_fill.bin").is_file(), "{}", r.display());
@@ -101,22 +105,7 @@ fn replicas_on_a_shared_bed_give_means_and_spreads() {
     for p in ["ms0.5_mr1_mt0", "ms0.5_mr0_mt1"] {
         std::fs::remove_file(out.join(p).join("cg_blocks.bin")).unwrap();
     }
-    let o = granum()
-        .args([
-            "study",
-            "--preset",
-            "smoke",
-            "--points",
-            "B_1,C_1",
-            "--replicas",
-            "2",
-            "--collect",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    study_b1_c1(&out, &["--collect"]);
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         md.contains("normalised strain rate, run B_1"),
