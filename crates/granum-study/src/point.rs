@@ -379,14 +379,17 @@ pub fn analyse_point(
     // part that cannot be analysed leaves it out, the point stands)
     if let WindowStart::At(_) = scenario.cg.window_start {
         let from = steady_block(decision.start_time(), &t_blocks);
-        m.from_steady = steady_part(avg, from, &per_block, &opts, &m).map(|p| SteadyPart {
-            window_start: st.t0,
-            window_blocks: nb,
-            start: t_blocks[from],
-            refused: decision.start_time().is_none(),
-            n_blocks: nb - from,
-            ..p
-        });
+        m.from_steady =
+            steady_part(avg, from, &per_block, &opts, &m).map(|(s, peak, x)| SteadyPart {
+                window_start: st.t0,
+                window_blocks: nb,
+                start: t_blocks[from],
+                refused: decision.start_time().is_none(),
+                n_blocks: nb - from,
+                s_over_d: s,
+                skew_max_inner: peak,
+                x_at_skew_max_inner: x,
+            });
     }
     m.steady = Some(decision);
     m.wall_time_s = Some(summary.wall_seconds);
@@ -395,26 +398,16 @@ pub fn analyse_point(
     Ok(m)
 }
 
-/// S/d and the interior peak of the blocks from `from` on (the window's own
-/// where `from` is 0); None where that part has no band. The caller fills
-/// in where the part lies.
+/// S/d, the interior peak and its place of the blocks from `from` on (the
+/// window's own where `from` is 0); None where that part has no band.
 fn steady_part(
     avg: &TimeAverager,
     from: usize,
     per_block: &[Option<XzFields>],
     opts: &AnalysisOptions,
     window: &Metrics,
-) -> Option<SteadyPart> {
-    let of = |m: &Metrics| SteadyPart {
-        window_start: 0.0,
-        window_blocks: 0,
-        start: 0.0,
-        refused: false,
-        n_blocks: 0,
-        s_over_d: m.s_over_d,
-        skew_max_inner: m.skew_max_inner,
-        x_at_skew_max_inner: m.x_at_skew_max_inner,
-    };
+) -> Option<(Estimate, Option<Estimate>, Option<f64>)> {
+    let of = |m: &Metrics| (m.s_over_d, m.skew_max_inner, m.x_at_skew_max_inner);
     if from == 0 {
         return Some(of(window));
     }
