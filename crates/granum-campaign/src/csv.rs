@@ -40,7 +40,19 @@ pub fn rows_to_csv(rows: &[StudyRow]) -> String {
     String::from_utf8(w.into_inner().expect(to_mem)).expect("CSV of UTF-8 cells")
 }
 
-/// Parses CSV text made by [`rows_to_csv`]; `origin` names the source in errors.
+/// Columns a table may lack because they were added after it was written
+/// (2026-12-25: the replicas' aligned spreads and the per-bed lists); read
+/// as absent, which is what a table of single runs holds in them.
+const LATER_COLUMNS: [&str; 4] = [
+    "s_aligned_replica_sd",
+    "peak_aligned_replica_sd",
+    "x_peak_beds",
+    "t_steady_beds",
+];
+
+/// Parses CSV text made by [`rows_to_csv`] (or by an earlier version, without
+/// the [`LATER_COLUMNS`]); columns are found by name. `origin` names the
+/// source in errors.
 pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, CampaignError> {
     let err = |line: u64, msg: String| CampaignError::Csv {
         path: origin.to_string(),
@@ -56,10 +68,37 @@ pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, Campaign
     if header.is_empty() || header.iter().all(str::is_empty) {
         return Err(err(1, "empty file".into()));
     }
-    if header.iter().ne(header_want.iter().copied()) {
+    // where each column of today's header sits in this file (by name, so a
+    // table written before the later columns existed still reads)
+    let mut at: Vec<Option<usize>> = vec![None; header_want.len()];
+    for (k, name) in header.iter().enumerate() {
+        let Some(want) = header_want.iter().position(|w| *w == name) else {
+            return Err(err(
+                1,
+                format!(
+                    "unknown column `{name}` (the columns are `{}`)",
+                    header_want.join(",")
+                ),
+            ));
+        };
+        if at[want].replace(k).is_some() {
+            return Err(err(1, format!("column `{name}` given twice")));
+        }
+    }
+    let missing: Vec<&str> = header_want
+        .iter()
+        .zip(&at)
+        .filter(|(name, k)| k.is_none() && !LATER_COLUMNS.contains(name))
+        .map(|(name, _)| *name)
+        .collect();
+    if !missing.is_empty() {
         return Err(err(
             1,
-            format!("header must be `{}`", header_want.join(",")),
+            format!(
+                "missing column(s) `{}` (the columns are `{}`)",
+                missing.join(","),
+                header_want.join(",")
+            ),
         ));
     }
     let mut rows = Vec::new();
@@ -77,25 +116,30 @@ pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, Campaign
         if c.iter().all(str::is_empty) {
             continue;
         }
+        // the cell of today's column `k` ("" where the file has no such column)
+        let cell = |k: usize| at[k].map_or("", |i| &c[i]);
         let coef = |k: usize| -> Result<Coef, CampaignError> {
-            c[k].parse()
+            cell(k)
+                .parse()
                 .map_err(|e: CampaignError| err(ln, format!("{}: {e}", header_want[k])))
         };
         let num = |k: usize| -> Result<Option<f64>, CampaignError> {
-            if c[k].is_empty() {
+            if cell(k).is_empty() {
                 return Ok(None);
             }
-            c[k].parse::<f64>()
+            cell(k)
+                .parse::<f64>()
                 .map(Some)
-                .map_err(|e| err(ln, format!("{}: `{}`: {e}", header_want[k], &c[k])))
+                .map_err(|e| err(ln, format!("{}: `{}`: {e}", header_want[k], cell(k))))
         };
         // `|`-separated numbers, one per bed (empty: one run; the lists
         // written have two beds or more)
         let per_bed = |k: usize| -> Result<Vec<Option<f64>>, CampaignError> {
-            if c[k].is_empty() {
+            if cell(k).is_empty() {
                 return Ok(Vec::new());
             }
-            c[k].split('|')
+            cell(k)
+                .split('|')
                 .map(str::trim)
                 .map(|v| {
                     if v.is_empty() {
@@ -107,14 +151,14 @@ pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, Campaign
                 })
                 .collect()
         };
-        let mut letters = c[1].chars();
+        let mut letters = cell(1).chars();
         let campaign = match (letters.next(), letters.next()) {
             (Some(l), None) => Campaign::from_letter(l),
             _ => None,
         }
-        .ok_or_else(|| err(ln, format!("campaign `{}` is not A-F", &c[1])))?;
+        .ok_or_else(|| err(ln, format!("campaign `{}` is not A-F", cell(1))))?;
         let mut row = StudyRow {
-            name: c[0].to_string(),
+            name: cell(0).to_string(),
             campaign,
             value: coef(2)?,
             mu_s: coef(3)?,
@@ -141,7 +185,7 @@ pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, Campaign
             skew_aligned_err: None,
             p: None,
             t_steady: None,
-            steady_by: c[6 + NUM_COLUMNS.len()].to_string(),
+            steady_by: cell(6 + NUM_COLUMNS.len()).to_string(),
             removed_from_walls: None,
             replicas: None,
             s_replica_sd: None,

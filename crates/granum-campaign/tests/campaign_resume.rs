@@ -151,3 +151,78 @@ fn malformed_csv_is_reported_with_its_line() {
         Err(CampaignError::Csv { line: 3, .. })
     ));
 }
+
+/// A table written before the later columns existed (the replicas' aligned
+/// spreads and the per-bed lists) reads as the same rows with those empty;
+/// a column of the first header that is missing, or one given twice, is
+/// refused by name.
+#[test]
+fn older_csv_without_the_later_columns_reads() {
+    let mut rows: Vec<StudyRow> = ["A_0", "C_1"]
+        .iter()
+        .map(|n| StudyRow::new(&NamedPoint::parse(n).unwrap(), None))
+        .collect();
+    rows[0].s_over_d = Some(5.066910768571666);
+    rows[0].x_skew_peak = Some(3.9);
+    rows[1].t_steady = Some(1250.0);
+    rows[1].steady_by = "wall_shear_force".into();
+    let text = rows_to_csv(&rows);
+    // drop the later columns, as an older writer had them
+    let later = [
+        "s_aligned_replica_sd",
+        "peak_aligned_replica_sd",
+        "x_peak_beds",
+        "t_steady_beds",
+    ];
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&k| !later.contains(&header[k]))
+        .collect();
+    assert_eq!(keep.len(), header.len() - later.len(), "{header:?}");
+    let old: String = text
+        .lines()
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&k| cells[k]).collect::<Vec<_>>().join(",") + "\n"
+        })
+        .collect();
+    assert!(!old.contains("x_peak_beds"), "{old}");
+    assert_eq!(rows_from_csv(&old, "old.csv").unwrap(), rows);
+
+    let no_p = old.replacen(",p,", ",", 1);
+    match rows_from_csv(&no_p, "old.csv") {
+        Err(e @ CampaignError::Csv { line: 1, .. }) => {
+            assert!(e.to_string().contains("missing column(s) `p`"), "{e}")
+        }
+        other => panic!("{other:?}"),
+    }
+    let twice = old.replacen(",p,", ",p,p,", 1);
+    match rows_from_csv(&twice, "old.csv") {
+        Err(e @ CampaignError::Csv { line: 1, .. }) => {
+            assert!(e.to_string().contains("column `p` given twice"), "{e}")
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Every committed results table reads, whatever version wrote it, one row
+/// per line, and writes back to a table that reads as the same rows.
+#[test]
+fn committed_tables_read() {
+    let results = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&results).unwrap() {
+        let path = entry.unwrap().path().join("study.csv");
+        if !path.exists() {
+            continue;
+        }
+        let rows = read_csv(&path).unwrap_or_else(|e| panic!("{e}"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let lines = text.lines().filter(|l| !l.trim().is_empty()).count();
+        assert_eq!(rows.len(), lines - 1, "{}", path.display());
+        assert!(rows.iter().any(|r| r.s_over_d.is_some()), "{}", path.display());
+        assert_eq!(rows_from_csv(&rows_to_csv(&rows), "<again>").unwrap(), rows);
+        seen += 1;
+    }
+    assert!(seen >= 2, "tables found under {}: {seen}", results.display());
+}
