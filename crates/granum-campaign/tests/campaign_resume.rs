@@ -220,9 +220,17 @@ fn committed_tables_read() {
         let text = std::fs::read_to_string(&path).unwrap();
         let lines = text.lines().filter(|l| !l.trim().is_empty()).count();
         assert_eq!(rows.len(), lines - 1, "{}", path.display());
-        assert!(rows.iter().any(|r| r.s_over_d.is_some()), "{}", path.display());
+        assert!(
+            rows.iter().any(|r| r.s_over_d.is_some()),
+            "{}",
+            path.display()
+        );
         assert_eq!(rows_from_csv(&rows_to_csv(&rows), "<again>").unwrap(), rows);
         seen += 1;
     }
-    assert!(seen >= 2, "tables found under {}: {seen}", results.display());
+    assert!(
+        seen >= 2,
+        "tables found under {}: {seen}",
+        results.display()
+    );
 }
