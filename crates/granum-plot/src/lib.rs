@@ -463,6 +463,16 @@ impl Figure {
                  bounds the shear band; dashed lines mark the z window over which S/d and \
                  the profiles are averaged."
             ),
+            (Figure::ErfCollapse, _) if !report.erf_collapse.is_empty() => format!(
+                "{} Shown: {}.",
+                self.caption(),
+                report
+                    .erf_collapse
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
             _ => self.caption().to_string(),
         }
     }

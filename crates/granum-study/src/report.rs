@@ -221,14 +221,28 @@ pub fn build_report(
             rep.steady_state.push((bed_name(d, r), text));
         }
     }
-    // band wander and erf fits: every distinct point with block records or fits
+    // erf fits: every bed that has them (the first beds of older runs
+    // predate the fit, their second beds may not)
     let mut erf_rows = Vec::new();
+    for d in plan.run_order() {
+        for r in 0..design.replicas.max(1) {
+            let Ok(m) = read_metrics(&plan.point_dir(&replica_dir(out, r), d)) else {
+                continue;
+            };
+            if let Some(e) = m.erf {
+                erf_rows.push(ErfBed {
+                    label: bed_name(d, r),
+                    names: d.names(),
+                    erf: e,
+                    x: m.profile_x,
+                });
+            }
+        }
+    }
+    // band wander: every distinct point with block records
     for d in plan.run_order() {
         let dir = plan.point_dir(out, d);
         let Ok(m) = read_metrics(&dir) else { continue };
-        if let Some(e) = &m.erf {
-            erf_rows.push((d.names(), e.clone(), m.profile_x.clone()));
-        }
         let Some(w) = &m.wander else { continue };
         let start = w
             .blocks
@@ -260,27 +274,25 @@ pub fn build_report(
             band_edges: Some((m.band_left.value, m.band_right.value)),
         });
     }
-    // the erf collapse: the Fig. 5 runs, else the first four points with fits
-    let fig5: Vec<_> = erf_rows
-        .iter()
-        .filter(|(names, _, _)| {
-            names
-                .iter()
-                .any(|n| granum_plot::FIG5_RUNS.contains(&n.as_str()))
-        })
-        .collect();
-    let shown = if fig5.is_empty() {
-        erf_rows.iter().take(4).collect()
-    } else {
-        fig5
-    };
-    for (names, e, x) in shown {
-        let name = names
-            .iter()
-            .find(|n| granum_plot::FIG5_RUNS.contains(&n.as_str()))
-            .unwrap_or(&names[0])
-            .clone();
-        rep.erf_collapse.push(erf_collapse(name, e, x));
+    // the erf collapse: the Fig. 5 runs (each from its first bed with a
+    // fit), else the first four points with fits
+    let mut shown: Vec<(String, &ErfBed)> = Vec::new();
+    for run in granum_plot::FIG5_RUNS {
+        if let Some(b) = erf_rows.iter().find(|b| b.names.iter().any(|n| n == run)) {
+            shown.push((b.label_as(run), b));
+        }
+    }
+    if shown.is_empty() {
+        let mut seen: Vec<&[String]> = Vec::new();
+        for b in &erf_rows {
+            if shown.len() < 4 && !seen.contains(&b.names.as_slice()) {
+                seen.push(&b.names);
+                shown.push((b.label.clone(), b));
+            }
+        }
+    }
+    for (name, b) in shown {
+        rep.erf_collapse.push(erf_collapse(name, &b.erf, &b.x));
     }
     rep.sections.push(erf_section(&erf_rows));
     // Fig. 3
@@ -689,18 +701,41 @@ fn steady_part_section(out: &Path, plan: &Plan, replicas: u32) -> Option<ReportS
     })
 }
 
-/// The erf measure of every point: W, x_c, S/W beside the erf's 1.43.
-fn erf_section(points: &[(Vec<String>, ErfMeasures, Vec<f64>)]) -> ReportSection {
+/// One bed's erf fit, for the table and the collapse figure.
+struct ErfBed {
+    /// The bed as the report names it ("B_1", "B_1 (replica 2)").
+    label: String,
+    /// The distinct point's names.
+    names: Vec<String>,
+    erf: ErfMeasures,
+    /// The profile's x positions (the fitted rows' abscissae).
+    x: Vec<f64>,
+}
+
+impl ErfBed {
+    /// The bed named by one of its point's names (`run`), with its replica.
+    fn label_as(&self, run: &str) -> String {
+        match self.label.find(" (replica") {
+            Some(i) => format!("{run}{}", &self.label[i..]),
+            None => run.to_string(),
+        }
+    }
+}
+
+/// The erf measure of every bed that has it: W, x_c, S/W beside the erf's
+/// 1.43.
+fn erf_section(beds: &[ErfBed]) -> ReportSection {
     let est = |e: &Option<granum_analysis::Estimate>, digits: usize| match e {
         Some(e) => fmt_pm(Some(e.value), e.stderr, digits),
         None => "–".into(),
     };
-    let rows = points
+    let rows = beds
         .iter()
-        .map(|(names, e, _)| {
+        .map(|b| {
+            let e = &b.erf;
             let fitted = e.band.rows.iter().filter(|r| r.fit.is_some()).count();
             vec![
-                names.join(" = "),
+                b.label.clone(),
                 est(&e.w, 2),
                 est(&e.x_c, 2),
                 est(&e.s_over_w, 3),
@@ -719,7 +754,8 @@ fn erf_section(points: &[(Vec<String>, ErfMeasures, Vec<f64>)]) -> ReportSection
              the means over the rows, ± block-average standard errors (each block's rows \
              fitted alike). An erf profile has the 0.6-threshold width S = 2 √(ln(5/3)) W = \
              {:.4} W; S/W is the mean over the rows of the threshold width S(z) over W(z). \
-             Residual: the largest root-mean-square residual of a row, over v.",
+             Residual: the largest root-mean-square residual of a row, over v. One line \
+             per bed with a fit (beds run before the fit existed have none).",
             granum_analysis::erf::S_OVER_W_ERF
         )],
         header: [

@@ -99,14 +99,41 @@ fn replicas_on_a_shared_bed_give_means_and_spreads() {
     );
     assert!(md.contains("shared: every point's shear starts from one bed"));
     assert!(md.contains("normalised strain rate, run B_1"), "Fig. 3");
+    // the erf table has a line per bed, the collapse shows the Fig. 5 runs
+    // from their first beds
+    let erf_line = |md: &str, name: &str| {
+        md.split("\n## ")
+            .find(|s| s.starts_with("The band as the split-bottom literature"))
+            .expect("erf section")
+            .lines()
+            .any(|l| l.starts_with(&format!("| {name} |")))
+    };
+    for name in ["B_1", "B_1 (replica 2)", "C_1", "C_1 (replica 2)"] {
+        assert!(erf_line(&md, name), "erf table: no line for {name}");
+    }
+    assert!(md.contains("Shown: B_1, C_1."), "erf collapse caption");
 
     // the first bed's block sums lost (as when only metrics were kept):
     // Fig. 3 is drawn from the second bed's
     for p in ["ms0.5_mr1_mt0", "ms0.5_mr0_mt1"] {
         std::fs::remove_file(out.join(p).join("cg_blocks.bin")).unwrap();
     }
+    // and the first beds' erf fits lost (as for runs older than the fit):
+    // the table has the second beds only, the collapse takes them
+    for p in ["ms0.5_mr1_mt0", "ms0.5_mr0_mt1"] {
+        let path = out.join(p).join("metrics.json");
+        let mut j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert!(j.as_object_mut().unwrap().remove("erf").is_some());
+        std::fs::write(&path, serde_json::to_string(&j).unwrap()).unwrap();
+    }
     study_b1_c1(&out, &["--collect"]);
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(!erf_line(&md, "B_1") && erf_line(&md, "B_1 (replica 2)"));
+    assert!(
+        md.contains("Shown: B_1 (replica 2), C_1 (replica 2)."),
+        "erf collapse from the second beds"
+    );
     assert!(
         md.contains("normalised strain rate, run B_1"),
         "Fig. 3 from the second bed: {}",
