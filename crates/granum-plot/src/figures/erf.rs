@@ -57,7 +57,7 @@ pub(crate) fn erf_collapse<DB: DrawingBackend>(
         )?;
         items.push((
             Swatch::Dot(color, Marker::Circle, 3.0),
-            format!("{} ({} rows)", r.name, r.rows),
+            format!("{} ({} rows)", short_bed_name(&r.name), r.rows),
         ));
     }
     let n = 400;
@@ -71,4 +71,25 @@ pub(crate) fn erf_collapse<DB: DrawingBackend>(
     items.push((Swatch::Line(RGBColor(30, 30, 30), 2.5), "erf(u)".into()));
     draw_legend(&side, ctx, ctx.px(16.0), "run", &items)?;
     Ok(())
+}
+
+/// A bed's name short enough for the legend: "B_1 (replica 2)" as
+/// "B_1, bed 2"; other names as they are.
+fn short_bed_name(name: &str) -> String {
+    match name.split_once(" (replica ") {
+        Some((point, rest)) => format!("{point}, bed {}", rest.trim_end_matches(')')),
+        None => name.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short_bed_name;
+
+    #[test]
+    fn bed_names_shortened_for_the_legend() {
+        assert_eq!(short_bed_name("B_1 (replica 2)"), "B_1, bed 2");
+        assert_eq!(short_bed_name("A_0.5 = B_0 (replica 3)"), "A_0.5 = B_0, bed 3");
+        assert_eq!(short_bed_name("C_1"), "C_1");
+    }
 }
