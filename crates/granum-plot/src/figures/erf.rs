@@ -89,7 +89,10 @@ mod tests {
     #[test]
     fn bed_names_shortened_for_the_legend() {
         assert_eq!(short_bed_name("B_1 (replica 2)"), "B_1, bed 2");
-        assert_eq!(short_bed_name("A_0.5 = B_0 (replica 3)"), "A_0.5 = B_0, bed 3");
+        assert_eq!(
+            short_bed_name("A_0.5 = B_0 (replica 3)"),
+            "A_0.5 = B_0, bed 3"
+        );
         assert_eq!(short_bed_name("C_1"), "C_1");
     }
 }
