@@ -190,12 +190,17 @@ fn the_cg_benchmark_states_its_overhead_as_the_ratio_it_measured() {
     let per_sample_ms = after(line, "on the fly:");
     let sim_s = after(line, "simulation");
     let overhead_pct = after(line, "overhead");
-    let printed = 100.0 * per_sample_ms / 1e3 / sim_s;
-    // the three are printed rounded (0.1 ms, 0.01 s, 0.01 %)
-    let slack = printed * (0.05 / per_sample_ms.max(0.05) + 0.005 / sim_s.max(0.005)) + 0.01;
+    // the three are printed rounded (0.1 ms, 0.01 s, 0.01 %): the overhead
+    // must lie in the range the rounded times allow
+    let lo = 100.0 * (per_sample_ms - 0.05) / 1e3 / (sim_s + 0.005) - 0.005;
+    let hi = if sim_s > 0.005 {
+        100.0 * (per_sample_ms + 0.05) / 1e3 / (sim_s - 0.005) + 0.005
+    } else {
+        f64::INFINITY
+    };
     assert!(
-        (overhead_pct - printed).abs() <= slack,
-        "overhead {overhead_pct} % against {printed} % from the printed times: {line}"
+        (lo..=hi).contains(&overhead_pct),
+        "overhead {overhead_pct} % outside {lo}..{hi} % from the printed times: {line}"
     );
     assert_eq!(after(line, "("), 18000.0, "the flow particles: {line}");
     assert!(after(line, "particles,") > 18000.0, "contacts: {line}");
