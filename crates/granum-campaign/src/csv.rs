@@ -53,8 +53,7 @@ const LATER_COLUMNS: [&str; 4] = [
 /// Parses CSV text made by [`rows_to_csv`] (or by an earlier version, without
 /// the columns added on 2026-12-25: `s_aligned_replica_sd`,
 /// `peak_aligned_replica_sd`, `x_peak_beds`, `t_steady_beds`); columns are
-/// found by name. `origin` names the
-/// source in errors.
+/// found by name. `origin` names the source in errors.
 pub fn rows_from_csv(text: &str, origin: &str) -> Result<Vec<StudyRow>, CampaignError> {
     let err = |line: u64, msg: String| CampaignError::Csv {
         path: origin.to_string(),

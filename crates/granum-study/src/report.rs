@@ -204,39 +204,34 @@ pub fn build_report(
     // (absent where no bed has a fixed window's record)
     rep.sections
         .extend(steady_part_section(out, plan, design.replicas));
-    // steady-state decisions, one per distinct point and bed (the other
-    // beds where they have results)
+    // per distinct point and bed (the other beds where they have results):
+    // the steady-state decision, and the erf fit where the bed has one (the
+    // first beds of older runs predate the fit, their second beds may not)
+    let mut erf_rows = Vec::new();
     for d in plan.run_order() {
         for r in 0..design.replicas.max(1) {
             let dir = plan.point_dir(&replica_dir(out, r), d);
             let text = match read_metrics(&dir) {
-                Ok(m) => m
-                    .steady
-                    .as_ref()
-                    .map(|s| s.summary())
-                    .unwrap_or_else(|| "no decision recorded".into()),
+                Ok(m) => {
+                    let text = m
+                        .steady
+                        .as_ref()
+                        .map(|s| s.summary())
+                        .unwrap_or_else(|| "no decision recorded".into());
+                    if let Some(erf) = m.erf {
+                        erf_rows.push(ErfBed {
+                            names: d.names(),
+                            replica: r,
+                            erf,
+                            x: m.profile_x,
+                        });
+                    }
+                    text
+                }
                 Err(_) if r > 0 => continue,
                 Err(e) => format!("no results: {e}"),
             };
             rep.steady_state.push((bed_name(d, r), text));
-        }
-    }
-    // erf fits: every bed that has them (the first beds of older runs
-    // predate the fit, their second beds may not)
-    let mut erf_rows = Vec::new();
-    for d in plan.run_order() {
-        for r in 0..design.replicas.max(1) {
-            let Ok(m) = read_metrics(&plan.point_dir(&replica_dir(out, r), d)) else {
-                continue;
-            };
-            if let Some(e) = m.erf {
-                erf_rows.push(ErfBed {
-                    label: bed_name(d, r),
-                    names: d.names(),
-                    erf: e,
-                    x: m.profile_x,
-                });
-            }
         }
     }
     // band wander: every distinct point with block records
@@ -279,7 +274,7 @@ pub fn build_report(
     let mut shown: Vec<(String, &ErfBed)> = Vec::new();
     for run in granum_plot::FIG5_RUNS {
         if let Some(b) = erf_rows.iter().find(|b| b.names.iter().any(|n| n == run)) {
-            shown.push((b.label_as(run), b));
+            shown.push((bed_label(run, b.replica), b));
         }
     }
     if shown.is_empty() {
@@ -287,7 +282,7 @@ pub fn build_report(
         for b in &erf_rows {
             if shown.len() < 4 && !seen.contains(&b.names.as_slice()) {
                 seen.push(&b.names);
-                shown.push((b.label.clone(), b));
+                shown.push((b.label(), b));
             }
         }
     }
@@ -604,11 +599,16 @@ fn erf_collapse(name: String, e: &ErfMeasures, x: &[f64]) -> ErfCollapse {
 /// A distinct point's names, and which replica bed (the first is named
 /// alone).
 fn bed_name(d: &granum_campaign::DistinctPoint, replica: u32) -> String {
-    let name = d.names().join(" = ");
+    bed_label(&d.names().join(" = "), replica)
+}
+
+/// A bed named `name` (a point's name or names), with its replica after the
+/// first.
+fn bed_label(name: &str, replica: u32) -> String {
     if replica > 0 {
         format!("{name} (replica {})", replica + 1)
     } else {
-        name
+        name.to_string()
     }
 }
 
@@ -703,22 +703,19 @@ fn steady_part_section(out: &Path, plan: &Plan, replicas: u32) -> Option<ReportS
 
 /// One bed's erf fit, for the table and the collapse figure.
 struct ErfBed {
-    /// The bed as the report names it ("B_1", "B_1 (replica 2)").
-    label: String,
     /// The distinct point's names.
     names: Vec<String>,
+    /// Which bed (0: the first).
+    replica: u32,
     erf: ErfMeasures,
     /// The profile's x positions (the fitted rows' abscissae).
     x: Vec<f64>,
 }
 
 impl ErfBed {
-    /// The bed named by one of its point's names (`run`), with its replica.
-    fn label_as(&self, run: &str) -> String {
-        match self.label.find(" (replica") {
-            Some(i) => format!("{run}{}", &self.label[i..]),
-            None => run.to_string(),
-        }
+    /// The bed as the report names it ("B_1", "B_1 (replica 2)").
+    fn label(&self) -> String {
+        bed_label(&self.names.join(" = "), self.replica)
     }
 }
 
@@ -735,7 +732,7 @@ fn erf_section(beds: &[ErfBed]) -> ReportSection {
             let e = &b.erf;
             let fitted = e.band.rows.iter().filter(|r| r.fit.is_some()).count();
             vec![
-                b.label.clone(),
+                b.label(),
                 est(&e.w, 2),
                 est(&e.x_c, 2),
                 est(&e.s_over_w, 3),
